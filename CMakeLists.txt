@@ -1,0 +1,51 @@
+# crowdrl: distributed actor-learner PPO for robot crowd navigation.
+# One library target per folder; dependencies point one way:
+#   proto <- common <- (cli);  env (Eigen + abseil only) <- cli
+cmake_minimum_required(VERSION 3.25)
+project(crowdrl VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(CROWDRL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(CROWDRL_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(CROWDRL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# The hot paths (ORCA, env step) need optimisation even in RelWithDebInfo.
+string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
+
+add_library(crowdrl_warnings INTERFACE)
+target_compile_options(crowdrl_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(CROWDRL_WERROR)
+  target_compile_options(crowdrl_warnings INTERFACE -Werror)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(absl CONFIG REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+
+add_subdirectory(proto)
+add_subdirectory(common)
+add_subdirectory(env)
+add_subdirectory(cli)
+
+if(CROWDRL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(CROWDRL_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,13 @@
+# The crowdrl binary.
+add_executable(crowdrl
+  main.cc
+  eval_bench_commands.cc
+  flags.cc
+  output.cc
+  sim_commands.cc)
+target_include_directories(crowdrl PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(crowdrl PRIVATE
+  crowdrl_common crowdrl_env
+  absl::flags absl::flags_parse absl::flags_usage absl::flags_reflection
+  absl::str_format
+  crowdrl_warnings)

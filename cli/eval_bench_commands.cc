@@ -1,0 +1,196 @@
+// crowdrl eval (scripted robot policies) and crowdrl bench env.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/flags/flag.h"
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+#include "cli/output.h"
+#include "common/config.h"
+#include "common/json_writer.h"
+#include "common/status_macros.h"
+#include "env/crowd_env.h"
+#include "env/evaluate.h"
+#include "env/robot_policy.h"
+#include "env/seeds.h"
+
+namespace crowdrl::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point since) {
+  return std::chrono::duration<double>(Clock::now() - since).count();
+}
+
+// Humans per m^2 of the 12 m x 12 m arena (the paper's density).
+double Density(int humans, double arena_size) {
+  return humans / (2.0 * arena_size * 2.0 * arena_size);
+}
+
+std::string Cell(double v, const char* format) {
+  return std::isfinite(v) ? absl::StrFormat(format, v) : std::string("-");
+}
+
+}  // namespace
+
+absl::Status RunEval(const CommandContext& context) {
+  std::vector<std::string> extra;
+  if (!absl::GetFlag(FLAGS_robot_policy).empty()) {
+    extra.push_back(
+        absl::StrCat("eval.robot_policy=", absl::GetFlag(FLAGS_robot_policy)));
+  }
+  if (absl::GetFlag(FLAGS_cases) != 0) {
+    extra.push_back(absl::StrCat("eval.cases=", absl::GetFlag(FLAGS_cases)));
+  }
+  if (!absl::GetFlag(FLAGS_protocol).empty()) {
+    extra.push_back(absl::StrCat("eval.protocol=", absl::GetFlag(FLAGS_protocol)));
+  }
+  if (absl::GetFlag(FLAGS_threads) >= 0) {
+    extra.push_back(absl::StrCat("eval.threads=", absl::GetFlag(FLAGS_threads)));
+  }
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
+  if (counts.empty()) counts.push_back(config.env().human_num());
+  const v1::EvalConfig& ev = config.eval();
+  CROWDRL_ASSIGN_OR_RETURN(const std::vector<uint32_t> seeds,
+                           env::EvaluationSeeds(ev.protocol(), ev.cases()));
+  CROWDRL_RETURN_IF_ERROR(env::MakeRobotPolicy(ev.robot_policy()).status());
+  const int threads = ev.threads() > 0
+                          ? ev.threads()
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const std::string policy_name = ev.robot_policy();
+  const env::RobotPolicyFactory factory = [&policy_name]() {
+    return std::move(env::MakeRobotPolicy(policy_name)).value();
+  };
+
+  std::vector<env::EvalMetrics> results;
+  std::vector<double> wall;
+  for (int humans : counts) {
+    v1::RunConfig cell = config;
+    cell.mutable_env()->set_human_num(humans);
+    CROWDRL_RETURN_IF_ERROR(ValidateRunConfig(cell));
+    env::EvalOptions options;
+    options.threads = threads;
+    std::mutex mu;
+    Clock::time_point last_print = Clock::now();
+    options.progress = [&](int done, int total) {
+      std::lock_guard<std::mutex> lock(mu);
+      if (done == total || Seconds(last_print) > 2.0) {
+        last_print = Clock::now();
+        std::fprintf(stderr, "crowdrl eval: %d humans: %d/%d episodes\n", humans,
+                     done, total);
+      }
+    };
+    const Clock::time_point start = Clock::now();
+    const std::vector<env::EpisodeSummary> episodes =
+        env::RunEpisodes(ToEnvParams(cell.env()), ToRewardParams(cell.reward()),
+                         seeds, factory, options);
+    wall.push_back(Seconds(start));
+    results.push_back(env::SummarizeEpisodes(episodes));
+  }
+
+  const double arena = config.env().arena_size();
+  std::string table = absl::StrFormat(
+      "robot_policy=%s protocol=%s cases=%d reward=%s predictor=%s\n\n"
+      "| humans | density (1/m^2) | SR | collision | timeout | NT (s) | PL (m) "
+      "| ITR (%%) | SD (m) |\n|---|---|---|---|---|---|---|---|---|\n",
+      policy_name, ev.protocol(), ev.cases(), config.reward().kind(),
+      config.env().predictor());
+  for (size_t i = 0; i < counts.size(); ++i) {
+    const env::EvalMetrics& m = results[i];
+    absl::StrAppendFormat(&table, "| %d | %.3f | %.3f | %.3f | %.3f | %s | %s | %s | %s |\n",
+                          counts[i], Density(counts[i], arena), m.success_rate,
+                          m.collision_rate, m.timeout_rate,
+                          Cell(m.nav_time, "%.2f"), Cell(m.path_length, "%.2f"),
+                          Cell(100.0 * m.intrusion_ratio, "%.2f"),
+                          Cell(m.social_distance, "%.3f"));
+  }
+  std::fputs(table.c_str(), stdout);
+
+  const std::string out_path = absl::GetFlag(FLAGS_out);
+  if (out_path.empty()) return absl::OkStatus();
+  JsonWriter json;
+  json.BeginObject()
+      .Field("robot_policy", policy_name)
+      .Field("protocol", ev.protocol())
+      .Field("cases", ev.cases())
+      .Field("reward_kind", config.reward().kind())
+      .Field("predictor", config.env().predictor())
+      .Field("threads", threads)
+      .Key("results")
+      .BeginArray();
+  for (size_t i = 0; i < counts.size(); ++i) {
+    const env::EvalMetrics& m = results[i];
+    json.BeginObject()
+        .Field("humans", counts[i])
+        .Field("density_per_m2", Density(counts[i], arena))
+        .Field("episodes", m.episodes)
+        .Field("success_rate", m.success_rate)
+        .Field("collision_rate", m.collision_rate)
+        .Field("timeout_rate", m.timeout_rate)
+        .Field("navigation_time_s", m.nav_time)
+        .Field("path_length_m", m.path_length)
+        .Field("intrusion_time_ratio", m.intrusion_ratio)
+        .Field("social_distance_m", m.social_distance)
+        .Field("mean_return", m.mean_return)
+        .Field("wall_time_s", wall[i])
+        .EndObject();
+  }
+  json.EndArray().EndObject();
+  return WriteText(out_path, json.str() + "\n");
+}
+
+absl::Status RunBenchEnv(const CommandContext& context) {
+  std::vector<std::string> extra;
+  if (!absl::GetFlag(FLAGS_predictor).empty()) {
+    extra.push_back(absl::StrCat("env.predictor=", absl::GetFlag(FLAGS_predictor)));
+  }
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
+  if (counts.empty()) counts = {10, 20, 30};
+  const double seconds = absl::GetFlag(FLAGS_seconds);
+  if (!(seconds > 0 && seconds <= 600)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--seconds must be in (0, 600], got ", seconds));
+  }
+  std::printf("predictor=%s reward=%s, one thread, goal-seeking robot, auto-reset\n\n"
+              "| humans | steps | seconds | steps/s | episodes |\n|---|---|---|---|---|\n",
+              config.env().predictor().c_str(), config.reward().kind().c_str());
+  for (int humans : counts) {
+    v1::RunConfig cell = config;
+    cell.mutable_env()->set_human_num(humans);
+    CROWDRL_RETURN_IF_ERROR(ValidateRunConfig(cell));
+    env::CrowdEnv env(ToEnvParams(cell.env()), ToRewardParams(cell.reward()));
+    env::GoalPolicy policy;
+    int64_t episodes = 0, steps = 0;
+    env.Reset(env::TrainingSeed(0, 1, episodes));
+    const Clock::time_point start = Clock::now();
+    double elapsed = 0.0;
+    // Check the clock every 256 steps; the loop ends after `seconds`.
+    while (elapsed < seconds) {
+      for (int i = 0; i < 256; ++i) {
+        if (env.done()) env.Reset(env::TrainingSeed(0, 1, ++episodes));
+        env.Step(policy.Act(env));
+        ++steps;
+      }
+      elapsed = Seconds(start);
+    }
+    std::printf("| %d | %lld | %.2f | %.0f | %lld |\n", humans,
+                static_cast<long long>(steps), elapsed, steps / elapsed,
+                static_cast<long long>(episodes + 1));
+    std::fflush(stdout);
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace crowdrl::cli

@@ -1,0 +1,62 @@
+// Flag definitions shared by the subcommands, and config loading.
+#include <string>
+#include <vector>
+
+#include "absl/flags/flag.h"
+#include "absl/status/status.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+#include "common/config.h"
+
+ABSL_FLAG(std::string, config, "",
+          "Text-format config file (proto/crowdrl/v1/config.proto); the "
+          "embedded default fills what it leaves out.");
+ABSL_FLAG(uint32_t, seed, 0,
+          "Episode seed: the value passed to np.random.seed at reset "
+          "(CrowdNav++ test case k is 1425 + k).");
+ABSL_FLAG(std::vector<std::string>, humans, {},
+          "Number of humans (env.human_num); eval and bench take a comma "
+          "list, e.g. 10,20,30. Empty: from the config.");
+ABSL_FLAG(std::string, robot_policy, "",
+          "Scripted robot policy: zero | goal | orca. Empty: "
+          "eval.robot_policy from the config.");
+ABSL_FLAG(std::string, out, "",
+          "Output file; empty writes to standard output (eval: the table "
+          "always goes to standard output, --out adds JSON).");
+ABSL_FLAG(std::string, input, "", "Input CSV file.");
+ABSL_FLAG(int32_t, cases, 0, "Test episodes (eval.cases); 0: from the config.");
+ABSL_FLAG(std::string, protocol, "",
+          "Test-seed protocol (eval.protocol): crowdrl (1425 + k, distinct "
+          "cases) | crowdnav (CrowdNav++'s: cases 0, 2, 4, ... twice each).");
+ABSL_FLAG(int32_t, threads, -1,
+          "Worker threads (eval.threads); 0 = all cores, -1: from the config.");
+ABSL_FLAG(std::string, predictor, "",
+          "Human-slot predictor (env.predictor): none | const_vel | truth. "
+          "Empty: from the config.");
+ABSL_FLAG(double, seconds, 3.0, "Wall time per measurement (s).");
+
+namespace crowdrl::cli {
+
+absl::StatusOr<v1::RunConfig> LoadConfig(const CommandContext& context,
+                                         const std::vector<std::string>& extra) {
+  std::vector<std::string> overrides = context.overrides;
+  overrides.insert(overrides.end(), extra.begin(), extra.end());
+  return LoadRunConfig(absl::GetFlag(FLAGS_config), overrides);
+}
+
+absl::StatusOr<std::vector<int>> HumanCounts() {
+  std::vector<int> counts;
+  for (const std::string& s : absl::GetFlag(FLAGS_humans)) {
+    int n = 0;
+    if (!absl::SimpleAtoi(s, &n) || n < 0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--humans must be a comma list of counts >= 0, got \"", s, "\""));
+    }
+    counts.push_back(n);
+  }
+  return counts;
+}
+
+}  // namespace crowdrl::cli

@@ -1,0 +1,23 @@
+// The flags of the crowdrl binary (defined in flags.cc).
+#ifndef CROWDRL_CLI_FLAGS_H_
+#define CROWDRL_CLI_FLAGS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "absl/flags/declare.h"
+
+ABSL_DECLARE_FLAG(std::string, config);
+ABSL_DECLARE_FLAG(uint32_t, seed);
+ABSL_DECLARE_FLAG(std::vector<std::string>, humans);
+ABSL_DECLARE_FLAG(std::string, robot_policy);
+ABSL_DECLARE_FLAG(std::string, out);
+ABSL_DECLARE_FLAG(std::string, input);
+ABSL_DECLARE_FLAG(int32_t, cases);
+ABSL_DECLARE_FLAG(std::string, protocol);
+ABSL_DECLARE_FLAG(int32_t, threads);
+ABSL_DECLARE_FLAG(std::string, predictor);
+ABSL_DECLARE_FLAG(double, seconds);
+
+#endif  // CROWDRL_CLI_FLAGS_H_

@@ -1,0 +1,168 @@
+// The single `crowdrl` binary: subcommands wire env/ and common/ together.
+//   crowdrl sim scenario | sim rollout | sim orca | eval | bench env | config
+// `crowdrl <command> --help` lists that command's flags; `--set
+// path.to.field=value` (repeatable) overrides any config field.
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "absl/flags/flag.h"
+#include "absl/flags/parse.h"
+#include "absl/flags/reflection.h"
+#include "absl/flags/usage.h"
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "cli/commands.h"
+
+namespace crowdrl::cli {
+namespace {
+
+struct Command {
+  std::vector<std::string> words;  // e.g. {"sim", "scenario"}
+  const char* summary;
+  std::vector<std::string> flags;  // flag names it reads
+  absl::Status (*run)(const CommandContext&);
+};
+
+const std::vector<Command>& Commands() {
+  static const auto* commands = new std::vector<Command>{
+      {{"sim", "scenario"},
+       "Print the initial state of one episode as JSON.",
+       {"seed", "humans", "config"},
+       RunSimScenario},
+      {{"sim", "rollout"},
+       "Run one episode with a scripted robot; one JSON object per step.",
+       {"seed", "humans", "robot_policy", "out", "config"},
+       RunSimRollout},
+      {{"sim", "orca"},
+       "Ego-only ORCA velocities for the agents of a CSV file "
+       "(case,neighbor_dist,px,py,vx,vy,radius,v_pref,gx,gy).",
+       {"input", "out", "config"},
+       RunSimOrca},
+      {{"eval"},
+       "Evaluate a scripted robot policy on the test cases; prints the "
+       "metrics table (SR, collision, timeout, NT, PL, ITR, SD).",
+       {"robot_policy", "cases", "humans", "protocol", "threads", "out",
+        "config"},
+       RunEval},
+      {{"bench", "env"},
+       "Env steps per second on one thread (goal-seeking robot, auto-reset).",
+       {"humans", "predictor", "seconds", "config"},
+       RunBenchEnv},
+      {{"config"},
+       "Print the effective config (default < --config < --set) as text "
+       "format.",
+       {"config"},
+       RunConfigCommand},
+  };
+  return *commands;
+}
+
+std::string CommandName(const Command& c) { return absl::StrJoin(c.words, " "); }
+
+void PrintOverview() {
+  std::printf(
+      "crowdrl: crowd-navigation RL with CrowdNav++-faithful simulation.\n\n"
+      "Usage: crowdrl <command> [flags]\n\nCommands:\n");
+  for (const Command& c : Commands()) {
+    std::printf("  %-14s %s\n", CommandName(c).c_str(), c.summary);
+  }
+  std::printf(
+      "\nEvery command takes --config=FILE and --set path.to.field=value "
+      "(repeatable).\n`crowdrl <command> --help` lists its flags; "
+      "docs/cli.md has the details.\n");
+}
+
+void PrintCommandHelp(const Command& c) {
+  std::printf("crowdrl %s: %s\n\nFlags:\n", CommandName(c).c_str(), c.summary);
+  for (const std::string& name : c.flags) {
+    const absl::CommandLineFlag* flag = absl::FindCommandLineFlag(name);
+    if (flag == nullptr) continue;
+    std::printf("  --%s (default: \"%s\")\n      %s\n", name.c_str(),
+                flag->DefaultValue().c_str(), flag->Help().c_str());
+  }
+  std::printf(
+      "  --set path.to.field=value (repeatable)\n      Override one config "
+      "field, e.g. --set env.human_num=30 --set reward.kind=adaptive.\n");
+}
+
+int Main(int argc, char** argv) {
+  absl::SetProgramUsageMessage(
+      "crowdrl <command> [flags]; run `crowdrl --help` for the commands.");
+  // Split off what abseil cannot parse itself: the repeatable --set and the
+  // per-command --help.
+  std::vector<char*> rest = {argv[0]};
+  std::vector<std::string> overrides;
+  std::vector<std::string> words;
+  bool help = false;
+  for (int i = 1; i < argc; ++i) {
+    const char* arg = argv[i];
+    if (std::strcmp(arg, "--set") == 0 || std::strcmp(arg, "-set") == 0) {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "crowdrl: --set needs path.to.field=value\n");
+        return 2;
+      }
+      overrides.emplace_back(argv[++i]);
+    } else if (std::strncmp(arg, "--set=", 6) == 0) {
+      overrides.emplace_back(arg + 6);
+    } else if (std::strcmp(arg, "--help") == 0 || std::strcmp(arg, "-h") == 0 ||
+               std::strcmp(arg, "-help") == 0) {
+      help = true;
+    } else {
+      if (arg[0] != '-' && words.size() < 2 && rest.size() == words.size() + 1) {
+        words.emplace_back(arg);
+      }
+      rest.push_back(argv[i]);
+    }
+  }
+
+  const Command* command = nullptr;
+  for (const Command& c : Commands()) {
+    if (words.size() >= c.words.size() &&
+        std::equal(c.words.begin(), c.words.end(), words.begin())) {
+      command = &c;
+      break;
+    }
+  }
+  if (command == nullptr) {
+    if (help || words.empty()) {
+      PrintOverview();
+      return help ? 0 : 2;
+    }
+    std::fprintf(stderr, "crowdrl: unknown command \"%s\"; run crowdrl --help\n",
+                 absl::StrJoin(words, " ").c_str());
+    return 2;
+  }
+  if (help) {
+    PrintCommandHelp(*command);
+    return 0;
+  }
+
+  int rest_argc = static_cast<int>(rest.size());
+  std::vector<char*> positional = absl::ParseCommandLine(rest_argc, rest.data());
+  if (positional.size() != command->words.size() + 1) {
+    std::fprintf(stderr, "crowdrl %s: unexpected argument \"%s\"\n",
+                 CommandName(*command).c_str(),
+                 positional[command->words.size() + 1]);
+    return 2;
+  }
+  CommandContext context;
+  context.overrides = overrides;
+  const absl::Status status = command->run(context);
+  if (!status.ok()) {
+    std::fprintf(stderr, "crowdrl %s: error: %s\n", CommandName(*command).c_str(),
+                 std::string(status.message()).c_str());
+    return status.code() == absl::StatusCode::kInvalidArgument ||
+                   status.code() == absl::StatusCode::kNotFound
+               ? 2
+               : 1;
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace crowdrl::cli
+
+int main(int argc, char** argv) { return crowdrl::cli::Main(argc, argv); }

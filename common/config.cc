@@ -1,0 +1,360 @@
+#include "common/config.h"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
+#include "common/status_macros.h"
+#include "google/protobuf/descriptor.h"
+#include "google/protobuf/io/tokenizer.h"
+#include "google/protobuf/text_format.h"
+
+namespace crowdrl {
+namespace {
+
+namespace pb = ::google::protobuf;
+
+std::string FieldNames(const pb::Descriptor* d) {
+  std::vector<std::string> names;
+  for (int i = 0; i < d->field_count(); ++i) names.push_back(d->field(i)->name());
+  return absl::StrJoin(names, ", ");
+}
+
+// Collects the first parse error with its position and, for an unknown
+// field, the valid names of that message.
+class CollectingErrors final : public pb::io::ErrorCollector {
+ public:
+  explicit CollectingErrors(std::string source) : source_(std::move(source)) {}
+  void AddError(int line, int column, const std::string& message) override {
+    if (!first_.empty()) return;
+    first_ = absl::StrCat(source_, ":", line + 1, ":", column + 1, ": ", message);
+    // protobuf says: Message type "crowdrl.v1.EnvConfig" has no field named "x".
+    const std::string marker = "Message type \"";
+    const size_t at = message.find(marker);
+    if (at != std::string::npos && absl::StrContains(message, "no field named")) {
+      const size_t start = at + marker.size();
+      const std::string type = message.substr(start, message.find('"', start) - start);
+      if (const pb::Descriptor* d =
+              pb::DescriptorPool::generated_pool()->FindMessageTypeByName(type)) {
+        absl::StrAppend(&first_, " Valid fields: ", FieldNames(d), ".");
+      }
+    }
+  }
+  void AddWarning(int, int, const std::string&) override {}
+  const std::string& first() const { return first_; }
+
+ private:
+  std::string source_;
+  std::string first_;
+};
+
+// Validation: records the first broken rule as "<path> must be <rule>, got <v>".
+class Validator {
+ public:
+  void Positive(absl::string_view path, double v) { Rule(v > 0, path, "> 0", v); }
+  void NonNegative(absl::string_view path, double v) { Rule(v >= 0, path, ">= 0", v); }
+  void NonPositive(absl::string_view path, double v) { Rule(v <= 0, path, "<= 0", v); }
+  void Finite(absl::string_view path, double v) { Rule(true, path, "finite", v); }
+  void InRange(absl::string_view path, double v, double lo, double hi) {
+    Rule(v >= lo && v <= hi, path, absl::StrCat("in [", lo, ", ", hi, "]"), v);
+  }
+  void OneOf(absl::string_view path, const std::string& v,
+             const std::vector<std::string>& allowed) {
+    if (!status_.ok()) return;
+    for (const std::string& a : allowed) {
+      if (v == a) return;
+    }
+    status_ = absl::InvalidArgumentError(
+        absl::StrCat(path, " must be one of ", absl::StrJoin(allowed, ", "),
+                     ", got \"", v, "\""));
+  }
+  void Rule(bool ok, absl::string_view path, absl::string_view rule, double v) {
+    if (!status_.ok()) return;
+    if (!std::isfinite(v)) {
+      status_ = absl::InvalidArgumentError(
+          absl::StrCat(path, " must be finite, got ", v));
+    } else if (!ok) {
+      status_ = absl::InvalidArgumentError(
+          absl::StrCat(path, " must be ", rule, ", got ", v));
+    }
+  }
+  void Fail(absl::string_view message) {
+    if (status_.ok()) status_ = absl::InvalidArgumentError(message);
+  }
+  const absl::Status& status() const { return status_; }
+
+ private:
+  absl::Status status_;
+};
+
+constexpr int kMaxHumans = 64;  // circle crossing cannot place many more
+
+}  // namespace
+
+absl::string_view DefaultConfigText();  // defined in the generated file
+
+absl::Status MergeConfigText(absl::string_view text, absl::string_view source,
+                             v1::RunConfig* config) {
+  CollectingErrors errors{std::string(source)};
+  pb::TextFormat::Parser parser;
+  parser.RecordErrorsTo(&errors);
+  if (!parser.MergeFromString(std::string(text), config)) {
+    return absl::InvalidArgumentError(errors.first().empty()
+                                          ? absl::StrCat(source, ": parse error")
+                                          : errors.first());
+  }
+  return absl::OkStatus();
+}
+
+absl::Status MergeConfigFile(const std::string& path, v1::RunConfig* config) {
+  std::ifstream in(path);
+  if (!in) {
+    return absl::NotFoundError(absl::StrCat("cannot open config file ", path));
+  }
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return MergeConfigText(buffer.str(), path, config);
+}
+
+absl::Status ApplyOverride(absl::string_view assignment, v1::RunConfig* config) {
+  const size_t eq = assignment.find('=');
+  if (eq == absl::string_view::npos || eq == 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "--set expects path.to.field=value, got \"", assignment, "\""));
+  }
+  const std::string path(absl::StripAsciiWhitespace(assignment.substr(0, eq)));
+  const std::string value(absl::StripAsciiWhitespace(assignment.substr(eq + 1)));
+  pb::Message* message = config;
+  const std::vector<std::string> parts = absl::StrSplit(path, '.');
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const pb::Descriptor* d = message->GetDescriptor();
+    const pb::FieldDescriptor* field = d->FindFieldByName(parts[i]);
+    const std::string prefix = absl::StrJoin(parts.begin(), parts.begin() + i, ".");
+    if (field == nullptr) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--set ", path, ": unknown field \"", parts[i], "\"",
+          prefix.empty() ? "" : absl::StrCat(" in ", prefix), "; valid fields: ",
+          FieldNames(d)));
+    }
+    if (field->is_repeated()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--set ", path, ": repeated fields cannot be set"));
+    }
+    const bool last = i + 1 == parts.size();
+    if (field->type() == pb::FieldDescriptor::TYPE_MESSAGE) {
+      if (last) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            "--set ", path, " names a message; set one of its fields: ",
+            FieldNames(field->message_type())));
+      }
+      message = message->GetReflection()->MutableMessage(message, field);
+      continue;
+    }
+    if (!last) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("--set ", path, ": ", parts[i], " is not a message"));
+    }
+    if (field->type() == pb::FieldDescriptor::TYPE_STRING) {
+      std::string s = value;
+      if (s.size() >= 2 && s.front() == '"' && s.back() == '"') {
+        s = s.substr(1, s.size() - 2);
+      }
+      message->GetReflection()->SetString(message, field, s);
+    } else if (value.empty() ||
+               !pb::TextFormat::ParseFieldValueFromString(value, field, message)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "--set ", path, ": cannot parse \"", value, "\" as ",
+          field->type_name()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+absl::Status ValidateRunConfig(const v1::RunConfig& c) {
+  Validator v;
+  const v1::EnvConfig& e = c.env();
+  v.Positive("env.time_step", e.time_step());
+  v.Rule(e.time_limit() > 1.0, "env.time_limit", "> 1 (timeout at limit - 1)",
+         e.time_limit());
+  v.InRange("env.human_num", e.human_num(), 0, kMaxHumans);
+  v.Positive("env.goal_change_period", e.goal_change_period());
+  if (e.time_step() > 0 && e.goal_change_period() > 0) {
+    const double steps = e.goal_change_period() / e.time_step();
+    v.Rule(std::fabs(steps - std::round(steps)) < 1e-9, "env.goal_change_period",
+           absl::StrCat("a multiple of env.time_step (", e.time_step(), ")"),
+           e.goal_change_period());
+  }
+  v.InRange("env.goal_change_chance", e.goal_change_chance(), 0, 1);
+  v.OneOf("env.predictor", e.predictor(), {"none", "const_vel", "truth"});
+  v.InRange("env.predict_steps", e.predict_steps(), 1, 20);
+  v.Positive("env.arena_size", e.arena_size());
+  v.Rule(e.min_start_goal_dist() >= 0 &&
+             e.min_start_goal_dist() < 2.0 * std::sqrt(2.0) * e.arena_size(),
+         "env.min_start_goal_dist",
+         "in [0, 2*sqrt(2)*env.arena_size) so a start-goal pair exists",
+         e.min_start_goal_dist());
+  v.Positive("env.circle_radius", e.circle_radius());
+  v.NonNegative("env.spawn_noise", e.spawn_noise());
+  v.NonNegative("env.discomfort_dist", e.discomfort_dist());
+  v.Positive("env.goal_tolerance", e.goal_tolerance());
+  v.Positive("env.robot.radius", e.robot().radius());
+  v.Positive("env.robot.v_pref", e.robot().v_pref());
+  v.NonNegative("env.robot.sensor_range", e.robot().sensor_range());
+  const v1::HumanConfig& h = e.humans();
+  v.Positive("env.humans.radius", h.radius());
+  v.Positive("env.humans.v_pref", h.v_pref());
+  v.Positive("env.humans.radius_min", h.radius_min());
+  v.Rule(h.radius_max() >= h.radius_min(), "env.humans.radius_max",
+         ">= env.humans.radius_min", h.radius_max());
+  v.Positive("env.humans.v_pref_min", h.v_pref_min());
+  v.Rule(h.v_pref_max() >= h.v_pref_min(), "env.humans.v_pref_max",
+         ">= env.humans.v_pref_min", h.v_pref_max());
+  v.Positive("env.humans.neighbor_dist", h.neighbor_dist());
+  v.Positive("env.humans.neighbor_dist_min", h.neighbor_dist_min());
+  v.Rule(h.neighbor_dist_max() >= h.neighbor_dist_min(),
+         "env.humans.neighbor_dist_max", ">= env.humans.neighbor_dist_min",
+         h.neighbor_dist_max());
+  v.Positive("env.humans.time_horizon", h.time_horizon());
+  v.NonNegative("env.humans.safety_space", h.safety_space());
+  v.Positive("env.humans.others_max_speed", h.others_max_speed());
+
+  const v1::RewardConfig& r = c.reward();
+  v.OneOf("reward.kind", r.kind(), {"crowdnav", "tgrf", "adaptive"});
+  v.Finite("reward.success_reward", r.success_reward());
+  v.Finite("reward.timeout_reward", r.timeout_reward());
+  v.NonNegative("reward.pred_radius", r.pred_radius());
+  v.NonPositive("reward.crowdnav.collision_penalty", r.crowdnav().collision_penalty());
+  v.NonNegative("reward.crowdnav.danger_dist", r.crowdnav().danger_dist());
+  v.NonNegative("reward.crowdnav.danger_penalty_factor",
+                r.crowdnav().danger_penalty_factor());
+  v.NonNegative("reward.crowdnav.potential_factor", r.crowdnav().potential_factor());
+  v.NonPositive("reward.crowdnav.pred_penalty", r.crowdnav().pred_penalty());
+  v.NonPositive("reward.tgrf.collision_penalty", r.tgrf().collision_penalty());
+  v.NonNegative("reward.tgrf.intensity", r.tgrf().intensity());
+  v.Finite("reward.tgrf.mu", r.tgrf().mu());
+  v.Positive("reward.tgrf.sigma", r.tgrf().sigma());
+  v.NonNegative("reward.tgrf.zone", r.tgrf().zone());
+  v.NonNegative("reward.tgrf.potential_factor", r.tgrf().potential_factor());
+  v.NonPositive("reward.tgrf.pred_penalty", r.tgrf().pred_penalty());
+  const v1::AdaptiveReward& a = r.adaptive();
+  v.Positive("reward.adaptive.sigma", a.sigma());
+  v.NonNegative("reward.adaptive.decay_rate", a.decay_rate());
+  v.NonPositive("reward.adaptive.collision_scale", a.collision_scale());
+  v.NonNegative("reward.adaptive.disc_weight", a.disc_weight());
+  v.NonNegative("reward.adaptive.zone", a.zone());
+  v.NonNegative("reward.adaptive.potential_factor", a.potential_factor());
+  v.OneOf("reward.adaptive.pred_mode", a.pred_mode(), {"equation", "crowdnav"});
+  v.NonPositive("reward.adaptive.crowdnav_pred_penalty", a.crowdnav_pred_penalty());
+  v.NonPositive("reward.adaptive.collision_floor", a.collision_floor());
+
+  const v1::EvalConfig& ev = c.eval();
+  v.InRange("eval.cases", ev.cases(), 1, 1000);
+  v.OneOf("eval.protocol", ev.protocol(), {"crowdrl", "crowdnav"});
+  v.InRange("eval.threads", ev.threads(), 0, 256);
+  v.OneOf("eval.robot_policy", ev.robot_policy(), {"zero", "goal", "orca"});
+  return v.status();
+}
+
+absl::StatusOr<v1::RunConfig> LoadRunConfig(
+    const std::string& path, const std::vector<std::string>& overrides) {
+  v1::RunConfig config;
+  CROWDRL_RETURN_IF_ERROR(
+      MergeConfigText(DefaultConfigText(), "<embedded default>", &config));
+  if (!path.empty()) CROWDRL_RETURN_IF_ERROR(MergeConfigFile(path, &config));
+  for (const std::string& o : overrides) {
+    CROWDRL_RETURN_IF_ERROR(ApplyOverride(o, &config));
+  }
+  CROWDRL_RETURN_IF_ERROR(ValidateRunConfig(config));
+  return config;
+}
+
+std::string ConfigToText(const v1::RunConfig& config) {
+  std::string out;
+  pb::TextFormat::Printer printer;
+  printer.SetUseShortRepeatedPrimitives(true);
+  printer.PrintToString(config, &out);
+  return out;
+}
+
+env::EnvParams ToEnvParams(const v1::EnvConfig& c) {
+  env::EnvParams p;
+  p.time_step = c.time_step();
+  p.time_limit = c.time_limit();
+  p.human_num = c.human_num();
+  p.randomize_attributes = c.randomize_attributes();
+  p.random_goal_changing = c.random_goal_changing();
+  p.end_goal_changing = c.end_goal_changing();
+  p.goal_change_period = c.goal_change_period();
+  p.goal_change_chance = c.goal_change_chance();
+  p.predictor = c.predictor() == "none"    ? env::Predictor::kNone
+                : c.predictor() == "truth" ? env::Predictor::kTruth
+                                           : env::Predictor::kConstVel;
+  p.predict_steps = c.predict_steps();
+  p.arena_size = c.arena_size();
+  p.min_start_goal_dist = c.min_start_goal_dist();
+  p.circle_radius = c.circle_radius();
+  p.spawn_noise = c.spawn_noise();
+  p.discomfort_dist = c.discomfort_dist();
+  p.goal_tolerance = c.goal_tolerance();
+  p.crowdnav_quirks = c.crowdnav_quirks();
+  p.intrusion_metrics = c.intrusion_metrics();
+  p.robot.radius = c.robot().radius();
+  p.robot.v_pref = c.robot().v_pref();
+  p.robot.sensor_range = c.robot().sensor_range();
+  const v1::HumanConfig& h = c.humans();
+  p.humans.radius = h.radius();
+  p.humans.v_pref = h.v_pref();
+  p.humans.radius_min = h.radius_min();
+  p.humans.radius_max = h.radius_max();
+  p.humans.v_pref_min = h.v_pref_min();
+  p.humans.v_pref_max = h.v_pref_max();
+  p.humans.neighbor_dist = h.neighbor_dist();
+  p.humans.neighbor_dist_min = h.neighbor_dist_min();
+  p.humans.neighbor_dist_max = h.neighbor_dist_max();
+  p.humans.time_horizon = h.time_horizon();
+  p.humans.safety_space = h.safety_space();
+  p.humans.others_max_speed = h.others_max_speed();
+  return p;
+}
+
+env::RewardParams ToRewardParams(const v1::RewardConfig& c) {
+  env::RewardParams p;
+  p.kind = c.kind() == "tgrf"       ? env::RewardKind::kTgrf
+           : c.kind() == "adaptive" ? env::RewardKind::kAdaptive
+                                    : env::RewardKind::kCrowdNav;
+  p.success_reward = c.success_reward();
+  p.timeout_reward = c.timeout_reward();
+  p.pred_radius = c.pred_radius();
+  p.crowdnav.collision_penalty = c.crowdnav().collision_penalty();
+  p.crowdnav.danger_dist = c.crowdnav().danger_dist();
+  p.crowdnav.danger_penalty_factor = c.crowdnav().danger_penalty_factor();
+  p.crowdnav.potential_factor = c.crowdnav().potential_factor();
+  p.crowdnav.pred_penalty = c.crowdnav().pred_penalty();
+  p.tgrf.collision_penalty = c.tgrf().collision_penalty();
+  p.tgrf.intensity = c.tgrf().intensity();
+  p.tgrf.mu = c.tgrf().mu();
+  p.tgrf.sigma = c.tgrf().sigma();
+  p.tgrf.zone = c.tgrf().zone();
+  p.tgrf.potential_factor = c.tgrf().potential_factor();
+  p.tgrf.pred_penalty = c.tgrf().pred_penalty();
+  const v1::AdaptiveReward& a = c.adaptive();
+  p.adaptive.sigma = a.sigma();
+  p.adaptive.decay_rate = a.decay_rate();
+  p.adaptive.collision_scale = a.collision_scale();
+  p.adaptive.disc_weight = a.disc_weight();
+  p.adaptive.zone = a.zone();
+  p.adaptive.potential_factor = a.potential_factor();
+  p.adaptive.pred_mode = a.pred_mode() == "crowdnav"
+                             ? env::AdaptivePredMode::kCrowdNav
+                             : env::AdaptivePredMode::kEquation;
+  p.adaptive.crowdnav_pred_penalty = a.crowdnav_pred_penalty();
+  p.adaptive.collision_floor = a.collision_floor();
+  return p;
+}
+
+}  // namespace crowdrl

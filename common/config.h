@@ -1,0 +1,50 @@
+// Run configuration: the embedded default, text-format files, `--set`
+// overrides and validation. Every error names the field (or file:line:col),
+// the rule and the value, e.g.
+//   "reward.adaptive.sigma must be > 0, got -1".
+// Order of precedence: embedded default < --config file < --set overrides.
+#ifndef CROWDRL_COMMON_CONFIG_H_
+#define CROWDRL_COMMON_CONFIG_H_
+
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "crowdrl/v1/config.pb.h"
+#include "env/params.h"
+
+namespace crowdrl {
+
+// configs/default.textproto, compiled into the binary.
+absl::string_view DefaultConfigText();
+
+// Parses text format and merges it onto *config; `source` names the input in
+// errors ("configs/x.textproto:3:7: ..."). Unknown fields are rejected with
+// the list of valid ones.
+absl::Status MergeConfigText(absl::string_view text, absl::string_view source,
+                             v1::RunConfig* config);
+absl::Status MergeConfigFile(const std::string& path, v1::RunConfig* config);
+
+// Applies "path.to.field=value" (scalar fields only).
+absl::Status ApplyOverride(absl::string_view assignment, v1::RunConfig* config);
+
+absl::Status ValidateRunConfig(const v1::RunConfig& config);
+
+// Default, then the file (when `path` is not empty), then the overrides in
+// order, then validation.
+absl::StatusOr<v1::RunConfig> LoadRunConfig(
+    const std::string& path, const std::vector<std::string>& overrides);
+
+// The effective config as text format.
+std::string ConfigToText(const v1::RunConfig& config);
+
+// Conversions to env/'s passive structs. Preconditions: the config passed
+// ValidateRunConfig.
+env::EnvParams ToEnvParams(const v1::EnvConfig& config);
+env::RewardParams ToRewardParams(const v1::RewardConfig& config);
+
+}  // namespace crowdrl
+
+#endif  // CROWDRL_COMMON_CONFIG_H_

@@ -1,0 +1,36 @@
+// Episode seeds. A seed is the value passed to np.random.seed at reset.
+// CrowdNav++ offsets: validation 0 + 425 + k, test 1000 + 425 + k, training
+// 2000 + 425 + rank + nenv * j. Training seeds here always start at
+// kTrainSeedBase so that they never touch the validation or test cases.
+#ifndef CROWDRL_ENV_SEEDS_H_
+#define CROWDRL_ENV_SEEDS_H_
+
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+
+namespace crowdrl::env {
+
+inline constexpr uint32_t kTestSeedBase = 1425;   // 1000 + 425
+inline constexpr uint32_t kTrainSeedBase = 2425;  // 2000 + 425
+inline constexpr int kMaxTestCases = 1000;
+
+// Seed of training episode `episode` of env `env_index` out of `num_envs`
+// parallel envs (CrowdNav++'s 2425 + rank + nenv * j).
+inline uint32_t TrainingSeed(int env_index, int num_envs, int64_t episode) {
+  return static_cast<uint32_t>(kTrainSeedBase + env_index +
+                               static_cast<int64_t>(num_envs) * episode);
+}
+
+// The seeds of an evaluation of `cases` episodes:
+//   "crowdrl":  1425 + k for k = 0..cases-1 (distinct cases);
+//   "crowdnav": CrowdNav++'s loop, which resets twice per episode: cases
+//               0, 2, 4, ... each run twice (500 episodes = 250 cases).
+absl::StatusOr<std::vector<uint32_t>> EvaluationSeeds(absl::string_view protocol,
+                                                      int cases);
+
+}  // namespace crowdrl::env
+
+#endif  // CROWDRL_ENV_SEEDS_H_
