@@ -82,6 +82,13 @@ struct EpisodeSummary {
 
 class CrowdEnv {
  public:
+  // What human j's ORCA solver holds (CrowdNav++ builds it at first use).
+  struct HumanSolver {
+    bool built = false;
+    float neighbor_dist = 0.0f;  // m
+    std::vector<float> radii;    // ORCA radius of every human when built
+  };
+
   CrowdEnv(const EnvParams& params, const RewardParams& reward);
 
   static int SlotSize(const EnvParams& params);
@@ -112,18 +119,13 @@ class CrowdEnv {
   // The neighbour distance CrowdNav++'s shared config holds now (m): the last
   // drawn one, which a solver built now would take under the quirks.
   double shared_neighbor_dist() const { return shared_neighbor_dist_; }
+  const HumanSolver& solver(int j) const { return solvers_[j]; }
   // ORCA radius of an agent of body radius r: r + 0.01 + safety space.
   float OrcaRadius(double radius) const {
     return static_cast<float>(radius + 0.01 + params_.humans.safety_space);
   }
 
  private:
-  struct HumanSolver {
-    bool built = false;
-    float neighbor_dist = 0.0f;  // m
-    std::vector<float> radii;    // ORCA radius of every human when built
-  };
-
   void GenerateRobot();
   // Draws attributes and a circle-crossing start for human `index`; the
   // spawn keeps clear of the robot and every human in humans_ (position and

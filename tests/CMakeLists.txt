@@ -1,1 +1,44 @@
+# Test suites (tests/ mirrors the source folders). Labels: every test is
+# "unit" or "integration"; the slow suite (learning checks, soak) gets "slow"
+# and is not in the default run (README: Tests).
+set(CROWDRL_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
+    "The shared/ folder with testdata/ (beside the repository)")
+if(NOT EXISTS "${CROWDRL_SHARED_DIR}/testdata/numpy_mt19937_vectors.json")
+  message(FATAL_ERROR "shared testdata not found under ${CROWDRL_SHARED_DIR}; "
+                      "set -DCROWDRL_SHARED_DIR=/path/to/shared")
+endif()
 
+add_library(crowdrl_test_util STATIC test_util.cc)
+target_include_directories(crowdrl_test_util PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(crowdrl_test_util PRIVATE
+  CROWDRL_SHARED_DIR="${CROWDRL_SHARED_DIR}"
+  CROWDRL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CROWDRL_BINARY="$<TARGET_FILE:crowdrl>")
+target_link_libraries(crowdrl_test_util PUBLIC
+  GTest::gtest protobuf::libprotobuf absl::status crowdrl_warnings)
+
+include(GoogleTest)
+# crowdrl_test(NAME LABEL SOURCES... LIBS ...)
+function(crowdrl_test name label)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE crowdrl_test_util GTest::gtest_main ${T_LIBS}
+                        crowdrl_warnings)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT 300
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+crowdrl_test(env_test unit
+  SOURCES env/rng_test.cc env/orca_test.cc env/reward_test.cc env/crowd_env_test.cc
+          env/env_batch_test.cc env/evaluate_test.cc
+  LIBS crowdrl_env crowdrl_common)
+crowdrl_test(common_test unit
+  SOURCES common/config_test.cc common/csv_test.cc
+  LIBS crowdrl_common)
+crowdrl_test(configs_conformance_test unit
+  SOURCES configs_conformance_test.cc
+  LIBS crowdrl_env crowdrl_common)
+crowdrl_test(cli_test integration
+  SOURCES cli/crowdrl_cli_test.cc
+  LIBS absl::strings)
+add_dependencies(cli_test crowdrl)

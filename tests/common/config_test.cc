@@ -1,0 +1,103 @@
+// Tests for common/config.h: defaults, files, --set overrides, validation
+// messages, and the conversion to env/ parameters.
+#include "common/config.h"
+
+#include "gtest/gtest.h"
+#include "tests/test_util.h"
+
+namespace crowdrl {
+namespace {
+
+TEST(ConfigTest, EmbeddedDefaultIsCompleteAndValid) {
+  const auto config = LoadRunConfig("", {});
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->env().human_num(), 20);
+  EXPECT_EQ(config->env().predictor(), "const_vel");
+  EXPECT_EQ(config->reward().kind(), "crowdnav");
+  EXPECT_DOUBLE_EQ(config->reward().adaptive().sigma(), 8.0);
+  EXPECT_DOUBLE_EQ(config->reward().adaptive().decay_rate(), 0.1);
+  // The embedded text sets every scalar the env reads: converting gives the
+  // same parameters as env/'s own defaults.
+  const env::EnvParams p = ToEnvParams(config->env());
+  const env::EnvParams d;
+  EXPECT_EQ(p.human_num, d.human_num);
+  EXPECT_DOUBLE_EQ(p.circle_radius, d.circle_radius);
+  EXPECT_DOUBLE_EQ(p.humans.safety_space, d.humans.safety_space);
+  EXPECT_DOUBLE_EQ(p.humans.neighbor_dist_min, d.humans.neighbor_dist_min);
+  EXPECT_EQ(p.crowdnav_quirks, d.crowdnav_quirks);
+  const env::RewardParams r = ToRewardParams(config->reward());
+  const env::RewardParams rd;
+  EXPECT_DOUBLE_EQ(r.crowdnav.collision_penalty, rd.crowdnav.collision_penalty);
+  EXPECT_DOUBLE_EQ(r.tgrf.intensity, rd.tgrf.intensity);
+  EXPECT_DOUBLE_EQ(r.adaptive.disc_weight, rd.adaptive.disc_weight);
+  EXPECT_DOUBLE_EQ(r.pred_radius, rd.pred_radius);
+}
+
+TEST(ConfigTest, SetOverridesNestedScalarsInOrder) {
+  const auto config = LoadRunConfig(
+      "", {"env.human_num=30", "reward.kind=adaptive",
+           "reward.adaptive.sigma=2", "env.randomize_attributes=false",
+           "env.predictor=\"truth\"", "env.human_num=25"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->env().human_num(), 25);
+  EXPECT_EQ(config->reward().kind(), "adaptive");
+  EXPECT_DOUBLE_EQ(config->reward().adaptive().sigma(), 2.0);
+  EXPECT_FALSE(config->env().randomize_attributes());
+  EXPECT_EQ(config->env().predictor(), "truth");
+  EXPECT_EQ(ToRewardParams(config->reward()).kind, env::RewardKind::kAdaptive);
+  EXPECT_EQ(ToEnvParams(config->env()).predictor, env::Predictor::kTruth);
+}
+
+TEST(ConfigTest, RejectsUnknownFieldWithValidNames) {
+  const auto config = LoadRunConfig("", {"env.humans_num=3"});
+  ASSERT_EQ(config.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(config.status().message().find("human_num"), std::string::npos)
+      << config.status();
+}
+
+TEST(ConfigTest, RejectsBadValuesNamingFieldRuleAndValue) {
+  EXPECT_EQ(LoadRunConfig("", {"reward.adaptive.sigma=-1"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"reward.adaptive.sigma=-1"}).status().message(),
+            "reward.adaptive.sigma must be > 0, got -1");
+  EXPECT_EQ(LoadRunConfig("", {"env.human_num=abc"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"reward.kind=sparse"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"env.goal_change_period=0.3"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"env"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"env=3"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"env.time_step=nan"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(ConfigTest, FileErrorsNameTheFileLineAndValidFields) {
+  const std::string dir = testing::MakeTempDir("config");
+  const std::string path = dir + "/bad.textproto";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs("env {\n  humnas: 3\n}\n", f);
+    std::fclose(f);
+  }
+  const auto config = LoadRunConfig(path, {});
+  ASSERT_EQ(config.status().code(), absl::StatusCode::kInvalidArgument);
+  const std::string message(config.status().message());
+  EXPECT_NE(message.find(path + ":2:"), std::string::npos) << message;
+  EXPECT_NE(message.find("human_num"), std::string::npos) << message;
+  EXPECT_EQ(LoadRunConfig(dir + "/missing.textproto", {}).status().code(),
+            absl::StatusCode::kNotFound);
+}
+
+TEST(ConfigTest, PrintedConfigParsesBackToTheSameMessage) {
+  const auto config = LoadRunConfig("", {"env.human_num=13"});
+  ASSERT_TRUE(config.ok());
+  v1::RunConfig round_trip;
+  CROWDRL_ASSERT_OK(MergeConfigText(ConfigToText(*config), "printed", &round_trip));
+  EXPECT_EQ(round_trip.SerializeAsString(), config->SerializeAsString());
+}
+
+}  // namespace
+}  // namespace crowdrl

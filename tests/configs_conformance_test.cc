@@ -1,0 +1,76 @@
+// Conformance of every shipped config under configs/: it loads and
+// validates, its observations are finite, its episodes end by the time limit,
+// and the same seed replays the same episode.
+#include <cmath>
+#include <filesystem>
+#include <memory>
+
+#include "common/config.h"
+#include "env/crowd_env.h"
+#include "env/robot_policy.h"
+#include "gtest/gtest.h"
+#include "tests/test_util.h"
+
+namespace crowdrl {
+namespace {
+
+std::vector<std::string> ShippedConfigs() {
+  std::vector<std::string> out;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(
+           testing::SourcePath("configs"))) {
+    if (entry.path().extension() == ".textproto") out.push_back(entry.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+struct Replay {
+  double episode_return = 0.0;
+  int steps = 0;
+  env::Outcome outcome = env::Outcome::kNothing;
+};
+
+Replay RunEpisode(const v1::RunConfig& config, uint32_t seed, const char* policy_name) {
+  env::CrowdEnv env(ToEnvParams(config.env()), ToRewardParams(config.reward()));
+  std::unique_ptr<env::RobotPolicy> policy =
+      std::move(env::MakeRobotPolicy(policy_name)).value();
+  env.Reset(seed);
+  policy->Reset(env);
+  const int limit = static_cast<int>(config.env().time_limit() / config.env().time_step());
+  Replay r;
+  for (int step = 0; step <= limit && !env.done(); ++step) {
+    for (float v : env.observation()) {
+      EXPECT_TRUE(std::isfinite(v)) << "seed " << seed << " step " << step;
+    }
+    const env::StepResult s = env.Step(policy->Act(env));
+    EXPECT_TRUE(std::isfinite(s.reward));
+    ++r.steps;
+  }
+  EXPECT_TRUE(env.done()) << "episode did not end by the time limit";
+  EXPECT_LE(r.steps, limit);
+  r.episode_return = env.episode().episode_return;
+  r.outcome = env.episode().outcome;
+  return r;
+}
+
+TEST(ConfigsConformanceTest, EveryShippedConfigRunsFiniteBoundedDeterministic) {
+  const std::vector<std::string> files = ShippedConfigs();
+  ASSERT_GE(files.size(), 5u);
+  for (const std::string& file : files) {
+    SCOPED_TRACE(file);
+    const auto config = LoadRunConfig(file, {});
+    ASSERT_TRUE(config.ok()) << config.status();
+    for (const char* policy : {"zero", "goal", "orca"}) {
+      for (uint32_t seed : {1425u, 2425u}) {
+        const Replay a = RunEpisode(*config, seed, policy);
+        const Replay b = RunEpisode(*config, seed, policy);
+        EXPECT_EQ(a.steps, b.steps);
+        EXPECT_EQ(a.episode_return, b.episode_return);
+        EXPECT_EQ(a.outcome, b.outcome);
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace crowdrl

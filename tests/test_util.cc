@@ -1,0 +1,126 @@
+#include "tests/test_util.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "gtest/gtest.h"
+#include "google/protobuf/util/json_util.h"
+
+namespace crowdrl::testing {
+
+std::string SharedTestdata(const std::string& name) {
+  return std::string(CROWDRL_SHARED_DIR) + "/testdata/" + name;
+}
+
+std::string SourcePath(const std::string& relative) {
+  return std::string(CROWDRL_SOURCE_DIR) + "/" + relative;
+}
+
+std::string CrowdrlBinary() { return CROWDRL_BINARY; }
+
+std::string ReadFileOrDie(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    ADD_FAILURE() << "cannot read " << path;
+    return "";
+  }
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+std::string MakeTempDir(const std::string& name) {
+  const char* base = std::getenv("TEST_TMPDIR");
+  std::filesystem::path dir = std::filesystem::path(
+      base != nullptr ? base : std::filesystem::temp_directory_path().string());
+  dir /= "crowdrl_test_" + std::to_string(::getpid()) + "_" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+google::protobuf::Value ParseJsonOrDie(const std::string& json) {
+  google::protobuf::Value value;
+  const auto status = google::protobuf::util::JsonStringToMessage(json, &value);
+  EXPECT_TRUE(status.ok()) << status.ToString() << " in: " << json.substr(0, 200);
+  return value;
+}
+
+const google::protobuf::Value& Field(const google::protobuf::Value& v,
+                                     const std::string& key) {
+  static const google::protobuf::Value* missing = new google::protobuf::Value();
+  const auto& fields = v.struct_value().fields();
+  const auto it = fields.find(key);
+  if (it == fields.end()) {
+    ADD_FAILURE() << "missing JSON field " << key;
+    return *missing;
+  }
+  return it->second;
+}
+
+namespace {
+
+std::string ReadAll(int fd) {
+  std::string out;
+  char buf[65536];
+  ssize_t n;
+  while ((n = ::read(fd, buf, sizeof(buf))) > 0) out.append(buf, n);
+  return out;
+}
+
+}  // namespace
+
+CommandResult RunCrowdrl(const std::vector<std::string>& args, int timeout_s) {
+  CommandResult result;
+  const std::string dir = MakeTempDir("run");
+  const std::string out_path = dir + "/stdout";
+  const std::string err_path = dir + "/stderr";
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(out, 1);
+    ::dup2(err, 2);
+    std::vector<std::string> argv_s = {CrowdrlBinary()};
+    argv_s.insert(argv_s.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_s) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+  int status = 0;
+  while (true) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) break;
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      ADD_FAILURE() << "crowdrl timed out after " << timeout_s << " s";
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const int out_fd = ::open(out_path.c_str(), O_RDONLY);
+  const int err_fd = ::open(err_path.c_str(), O_RDONLY);
+  result.out = ReadAll(out_fd);
+  result.err = ReadAll(err_fd);
+  ::close(out_fd);
+  ::close(err_fd);
+  std::filesystem::remove_all(dir);
+  return result;
+}
+
+}  // namespace crowdrl::testing

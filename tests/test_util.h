@@ -1,0 +1,49 @@
+// Helpers shared by the test suites: paths, files, JSON, running the binary.
+#ifndef CROWDRL_TESTS_TEST_UTIL_H_
+#define CROWDRL_TESTS_TEST_UTIL_H_
+
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "google/protobuf/struct.pb.h"
+
+namespace crowdrl::testing {
+
+// ../shared/testdata/<name> of the source tree (CROWDRL_SHARED_DIR).
+std::string SharedTestdata(const std::string& name);
+// <source root>/<relative>.
+std::string SourcePath(const std::string& relative);
+// The crowdrl binary under test.
+std::string CrowdrlBinary();
+std::string ReadFileOrDie(const std::string& path);
+// A fresh empty directory under the test's temp dir.
+std::string MakeTempDir(const std::string& name);
+
+google::protobuf::Value ParseJsonOrDie(const std::string& json);
+const google::protobuf::Value& Field(const google::protobuf::Value& v,
+                                     const std::string& key);
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  // standard output
+  std::string err;  // standard error
+};
+// Runs `crowdrl` with the arguments (no shell), bounded by timeout_s.
+CommandResult RunCrowdrl(const std::vector<std::string>& args,
+                         int timeout_s = 120);
+
+}  // namespace crowdrl::testing
+
+#define CROWDRL_EXPECT_OK(expr)                                  \
+  do {                                                           \
+    const absl::Status crowdrl_s_ = (expr);                      \
+    EXPECT_TRUE(crowdrl_s_.ok()) << crowdrl_s_.ToString();       \
+  } while (false)
+#define CROWDRL_ASSERT_OK(expr)                                  \
+  do {                                                           \
+    const absl::Status crowdrl_s_ = (expr);                      \
+    ASSERT_TRUE(crowdrl_s_.ok()) << crowdrl_s_.ToString();       \
+  } while (false)
+
+#endif  // CROWDRL_TESTS_TEST_UTIL_H_
