@@ -92,8 +92,6 @@ class Validator {
   absl::Status status_;
 };
 
-constexpr int kMaxHumans = 64;  // circle crossing cannot place many more
-
 }  // namespace
 
 absl::string_view DefaultConfigText();  // defined in the generated file
@@ -181,7 +179,6 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.Positive("env.time_step", e.time_step());
   v.Rule(e.time_limit() > 1.0, "env.time_limit", "> 1 (timeout at limit - 1)",
          e.time_limit());
-  v.InRange("env.human_num", e.human_num(), 0, kMaxHumans);
   v.Positive("env.goal_change_period", e.goal_change_period());
   if (e.time_step() > 0 && e.goal_change_period() > 0) {
     const double steps = e.goal_change_period() / e.time_step();
@@ -199,6 +196,10 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
          "in [0, 2*sqrt(2)*env.arena_size) so a start-goal pair exists",
          e.min_start_goal_dist());
   v.Positive("env.circle_radius", e.circle_radius());
+  // Circle crossing places starts and goals on the circle with about 1.3 m
+  // between neighbours; beyond that the redraws may never find room.
+  const int max_humans = static_cast<int>(2.0 * M_PI * e.circle_radius() / 1.3);
+  v.InRange("env.human_num", e.human_num(), 0, max_humans);
   v.NonNegative("env.spawn_noise", e.spawn_noise());
   v.NonNegative("env.discomfort_dist", e.discomfort_dist());
   v.Positive("env.goal_tolerance", e.goal_tolerance());

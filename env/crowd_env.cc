@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "env/check.h"
+#include "env/orca_query.h"
 
 namespace crowdrl::env {
 namespace {
@@ -14,19 +15,9 @@ constexpr int kRobotNodeSize = 7;
 constexpr int kRobotVelSize = 2;
 constexpr float kFarAway = 15.0f;  // CrowdNav++'s value for hidden humans
 constexpr double kNeverSeenRadius = 0.3;
-
-Vec2f ToFloat(const Eigen::Vector2d& v) {
-  return {static_cast<float>(v.x()), static_cast<float>(v.y())};
-}
-
-// Unit vector to the goal when it is more than 1 m away, else the vector
-// itself (CrowdNav++'s ORCA preferred velocity: unit length, not v_pref).
-Eigen::Vector2d PreferredVelocity(const Eigen::Vector2d& position,
-                                  const Eigen::Vector2d& goal) {
-  const Eigen::Vector2d to_goal = goal - position;
-  const double speed = to_goal.norm();
-  return speed > 1.0 ? Eigen::Vector2d(to_goal / speed) : to_goal;
-}
+// CrowdNav++ redraws without bound; a crowd that cannot be placed is a
+// configuration error, reported instead of hanging.
+constexpr int kMaxPlacementTries = 1000000;
 
 }  // namespace
 
@@ -50,6 +41,10 @@ CrowdEnv::CrowdEnv(const EnvParams& params, const RewardParams& reward)
   observation_.assign(ObservationSize(params_), 0.0f);
 }
 
+float CrowdEnv::OrcaRadius(double radius) const {
+  return env::OrcaRadius(radius, params_.humans.safety_space);
+}
+
 void CrowdEnv::GenerateRobot() {
   const double a = params_.arena_size;
   double px, py, gx, gy;
@@ -64,6 +59,20 @@ void CrowdEnv::GenerateRobot() {
   robot_.goal = {gx, gy};
   robot_.radius = params_.robot.radius;
   robot_.v_pref = params_.robot.v_pref;
+}
+
+bool CrowdEnv::IsClear(const Eigen::Vector2d& point, double radius,
+                       int skip) const {
+  auto clear_of = [&](const AgentState& agent) {
+    const double min_dist = radius + agent.radius + params_.discomfort_dist;
+    return !((point - agent.position).norm() < min_dist ||
+             (point - agent.goal).norm() < min_dist);
+  };
+  if (!clear_of(robot_)) return false;
+  for (int i = 0; i < static_cast<int>(humans_.size()); ++i) {
+    if (i != skip && !clear_of(humans_[i])) return false;
+  }
+  return true;
 }
 
 AgentState CrowdEnv::SpawnHuman(int index) {
@@ -83,23 +92,16 @@ AgentState CrowdEnv::SpawnHuman(int index) {
   }
   const double two_pi = 2.0 * M_PI;
   Eigen::Vector2d p;
+  int tries = 0;
   while (true) {
     const double angle = rng_.Random() * two_pi;
     const double noise_x = rng_.Uniform(0.0, 1.0) * params_.spawn_noise;
     const double noise_y = rng_.Uniform(0.0, 1.0) * params_.spawn_noise;
     p = {params_.circle_radius * std::cos(angle) + noise_x,
          params_.circle_radius * std::sin(angle) + noise_y};
-    auto clear_of = [&](const AgentState& agent) {
-      const double min_dist =
-          human.radius + agent.radius + params_.discomfort_dist;
-      return !((p - agent.position).norm() < min_dist ||
-               (p - agent.goal).norm() < min_dist);
-    };
-    bool clear = clear_of(robot_);
-    for (size_t i = 0; clear && i < humans_.size(); ++i) {
-      clear = clear_of(humans_[i]);
-    }
-    if (clear) break;
+    if (IsClear(p, human.radius, /*skip=*/-1)) break;
+    CROWDRL_CHECK(++tries < kMaxPlacementTries,
+                  "cannot place a human: crowd too dense for env.circle_radius");
   }
   human.position = p;
   human.goal = -p;
@@ -168,12 +170,12 @@ Eigen::Vector2d CrowdEnv::HumanOrcaVelocity(int j,
   for (int i = 0; i < n; ++i) {
     if (i == j) continue;
     neighbor_scratch_.push_back(
-        {ToFloat(positions[i]), ToFloat(velocities[i]), solver.radii[i]});
+        {ToVec2f(positions[i]), ToVec2f(velocities[i]), solver.radii[i]});
   }
   OrcaQuery q;
-  q.position = ToFloat(positions[j]);
-  q.velocity = ToFloat(velocities[j]);
-  q.pref_velocity = ToFloat(PreferredVelocity(positions[j], ego.goal));
+  q.position = ToVec2f(positions[j]);
+  q.velocity = ToVec2f(velocities[j]);
+  q.pref_velocity = ToVec2f(OrcaPreferredVelocity(positions[j], ego.goal));
   q.radius = solver.radii[j];
   q.max_speed = static_cast<float>(ego.v_pref);
   q.neighbor_dist = solver.neighbor_dist;
@@ -321,23 +323,16 @@ void CrowdEnv::ChangeGoalsRandomly() {
     if (!(rng_.Random() <= params_.goal_change_chance)) continue;
     const double v_pref = human.v_pref;
     Eigen::Vector2d g;
+    int tries = 0;
     while (true) {
       const double angle = rng_.Random() * two_pi;
       const double noise_x = (rng_.Random() - 0.5) * v_pref;
       const double noise_y = (rng_.Random() - 0.5) * v_pref;
       g = {params_.circle_radius * std::cos(angle) + noise_x,
            params_.circle_radius * std::sin(angle) + noise_y};
-      auto clear_of = [&](const AgentState& agent) {
-        const double min_dist =
-            human.radius + agent.radius + params_.discomfort_dist;
-        return !((g - agent.position).norm() < min_dist ||
-                 (g - agent.goal).norm() < min_dist);
-      };
-      bool clear = clear_of(robot_);
-      for (int i = 0; clear && i < n; ++i) {
-        if (i != j) clear = clear_of(humans_[i]);
-      }
-      if (clear) break;
+      if (IsClear(g, human.radius, /*skip=*/j)) break;
+      CROWDRL_CHECK(++tries < kMaxPlacementTries,
+                    "cannot place a goal: crowd too dense for env.circle_radius");
     }
     human.goal = g;
   }

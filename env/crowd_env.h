@@ -121,9 +121,7 @@ class CrowdEnv {
   double shared_neighbor_dist() const { return shared_neighbor_dist_; }
   const HumanSolver& solver(int j) const { return solvers_[j]; }
   // ORCA radius of an agent of body radius r: r + 0.01 + safety space.
-  float OrcaRadius(double radius) const {
-    return static_cast<float>(radius + 0.01 + params_.humans.safety_space);
-  }
+  float OrcaRadius(double radius) const;
 
  private:
   void GenerateRobot();
@@ -132,6 +130,9 @@ class CrowdEnv {
   // goal), including a human still standing at `index`.
   AgentState SpawnHuman(int index);
   void ChangeGoalsRandomly();
+  // True when `point` keeps radius + other radius + discomfort_dist from the
+  // robot and every human but `skip`, both their positions and goals.
+  bool IsClear(const Eigen::Vector2d& point, double radius, int skip) const;
   void EnsureSolver(int j);
   Eigen::Vector2d HumanOrcaVelocity(int j, const Eigen::Vector2d* positions,
                                     const Eigen::Vector2d* velocities);

@@ -1,18 +1,11 @@
 #include "env/orca_query.h"
 
-#include "env/orca.h"
 
 namespace crowdrl::env {
 
 std::vector<Eigen::Vector2d> EgoOrcaVelocities(
     const std::vector<OrcaAgentSpec>& agents, const HumanParams& humans,
     double time_step) {
-  auto to_float = [](const Eigen::Vector2d& v) {
-    return Vec2f{static_cast<float>(v.x()), static_cast<float>(v.y())};
-  };
-  auto orca_radius = [&](double r) {
-    return static_cast<float>(r + 0.01 + humans.safety_space);
-  };
   const int n = static_cast<int>(agents.size());
   std::vector<Eigen::Vector2d> out;
   out.reserve(n);
@@ -23,17 +16,14 @@ std::vector<Eigen::Vector2d> EgoOrcaVelocities(
     others.clear();
     for (int i = 0; i < n; ++i) {
       if (i == j) continue;
-      others.push_back({to_float(agents[i].position), to_float(agents[i].velocity),
-                        orca_radius(agents[i].radius)});
+      others.push_back({ToVec2f(agents[i].position), ToVec2f(agents[i].velocity),
+                        OrcaRadius(agents[i].radius, humans.safety_space)});
     }
-    Eigen::Vector2d pref = ego.goal - ego.position;
-    const double speed = pref.norm();
-    if (speed > 1.0) pref /= speed;
     OrcaQuery q;
-    q.position = to_float(ego.position);
-    q.velocity = to_float(ego.velocity);
-    q.pref_velocity = to_float(pref);
-    q.radius = orca_radius(ego.radius);
+    q.position = ToVec2f(ego.position);
+    q.velocity = ToVec2f(ego.velocity);
+    q.pref_velocity = ToVec2f(OrcaPreferredVelocity(ego.position, ego.goal));
+    q.radius = OrcaRadius(ego.radius, humans.safety_space);
     q.max_speed = static_cast<float>(ego.v_pref);
     q.neighbor_dist = static_cast<float>(ego.neighbor_dist);
     q.time_horizon = static_cast<float>(humans.time_horizon);

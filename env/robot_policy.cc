@@ -3,6 +3,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "env/orca_query.h"
 
 namespace crowdrl::env {
 
@@ -39,22 +40,14 @@ Eigen::Vector2d OrcaRobotPolicy::Act(const CrowdEnv& env) {
   }
   others_.resize(n);
   for (int i = 0; i < n; ++i) {
-    others_[i] = {{static_cast<float>(belief[i].position.x()),
-                   static_cast<float>(belief[i].position.y())},
-                  {static_cast<float>(belief[i].velocity.x()),
-                   static_cast<float>(belief[i].velocity.y())},
+    others_[i] = {ToVec2f(belief[i].position), ToVec2f(belief[i].velocity),
                   radii_[i]};
   }
   const AgentState& robot = env.robot();
-  Eigen::Vector2d pref = robot.goal - robot.position;
-  const double speed = pref.norm();
-  if (speed > 1.0) pref /= speed;
   OrcaQuery q;
-  q.position = {static_cast<float>(robot.position.x()),
-                static_cast<float>(robot.position.y())};
-  q.velocity = {static_cast<float>(robot.velocity.x()),
-                static_cast<float>(robot.velocity.y())};
-  q.pref_velocity = {static_cast<float>(pref.x()), static_cast<float>(pref.y())};
+  q.position = ToVec2f(robot.position);
+  q.velocity = ToVec2f(robot.velocity);
+  q.pref_velocity = ToVec2f(OrcaPreferredVelocity(robot.position, robot.goal));
   q.radius = env.OrcaRadius(robot.radius);
   q.max_speed = static_cast<float>(robot.v_pref);
   q.neighbor_dist = neighbor_dist_;

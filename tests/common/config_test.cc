@@ -70,6 +70,9 @@ TEST(ConfigTest, RejectsBadValuesNamingFieldRuleAndValue) {
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(LoadRunConfig("", {"env=3"}).status().code(),
             absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"env.human_num=42"}).status().message(),
+            "env.human_num must be in [0, 41], got 42");
+  EXPECT_TRUE(LoadRunConfig("", {"env.human_num=41"}).ok());
   EXPECT_EQ(LoadRunConfig("", {"env.time_step=nan"}).status().code(),
             absl::StatusCode::kInvalidArgument);
 }
