@@ -2,7 +2,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "gtest/gtest.h"
 #include "tests/test_util.h"
@@ -143,6 +145,27 @@ TEST(CrowdrlCliTest, HelpListsEachCommandsFlags) {
   EXPECT_EQ(eval_help.exit_code, 0);
   EXPECT_NE(eval_help.out.find("--protocol"), std::string::npos) << eval_help.out;
   EXPECT_NE(eval_help.out.find("--set"), std::string::npos);
+}
+
+TEST(CrowdrlCliTest, EveryCommandAndFlagIsDocumentedInCliMd) {
+  const std::string doc = testing::ReadFileOrDie(testing::SourcePath("docs/cli.md"));
+  for (const std::vector<std::string>& command :
+       std::vector<std::vector<std::string>>{{"sim", "scenario"}, {"sim", "rollout"},
+                                             {"sim", "orca"}, {"eval"},
+                                             {"bench", "env"}, {"config"}}) {
+    std::string name = absl::StrJoin(command, " ");
+    EXPECT_NE(doc.find("## `crowdrl " + name + "`"), std::string::npos) << name;
+    std::vector<std::string> args = command;
+    args.push_back("--help");
+    const CommandResult help = RunCrowdrl(args);
+    ASSERT_EQ(help.exit_code, 0) << name;
+    for (absl::string_view line : absl::StrSplit(help.out, '\n')) {
+      if (!absl::StartsWith(line, "  --")) continue;
+      const std::string flag(line.substr(2, line.find_first_of(" =", 2) - 2));
+      EXPECT_NE(doc.find("`" + flag), std::string::npos)
+          << flag << " of crowdrl " << name << " is missing from docs/cli.md";
+    }
+  }
 }
 
 TEST(CrowdrlCliTest, ConfigPrintsEffectiveConfig) {

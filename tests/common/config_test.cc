@@ -2,6 +2,7 @@
 // messages, and the conversion to env/ parameters.
 #include "common/config.h"
 
+#include "google/protobuf/descriptor.h"
 #include "gtest/gtest.h"
 #include "tests/test_util.h"
 
@@ -100,6 +101,36 @@ TEST(ConfigTest, PrintedConfigParsesBackToTheSameMessage) {
   v1::RunConfig round_trip;
   CROWDRL_ASSERT_OK(MergeConfigText(ConfigToText(*config), "printed", &round_trip));
   EXPECT_EQ(round_trip.SerializeAsString(), config->SerializeAsString());
+}
+
+}  // namespace
+}  // namespace crowdrl
+
+namespace crowdrl {
+namespace {
+
+void LeafPaths(const google::protobuf::Descriptor* d, const std::string& prefix,
+               std::vector<std::string>* out) {
+  for (int i = 0; i < d->field_count(); ++i) {
+    const google::protobuf::FieldDescriptor* f = d->field(i);
+    const std::string path = prefix.empty() ? f->name() : prefix + "." + f->name();
+    if (f->message_type() != nullptr) {
+      LeafPaths(f->message_type(), path, out);
+    } else {
+      out->push_back(path);
+    }
+  }
+}
+
+TEST(ConfigDocsTest, EveryFieldIsDocumentedInConfigMd) {
+  const std::string doc = testing::ReadFileOrDie(testing::SourcePath("docs/config.md"));
+  std::vector<std::string> paths;
+  LeafPaths(v1::RunConfig::descriptor(), "", &paths);
+  ASSERT_GT(paths.size(), 50u);
+  for (const std::string& p : paths) {
+    EXPECT_NE(doc.find("| `" + p + "` |"), std::string::npos)
+        << p << " is missing from docs/config.md";
+  }
 }
 
 }  // namespace
