@@ -1,6 +1,7 @@
 # crowdrl: distributed actor-learner PPO for robot crowd navigation.
 # One library target per folder; dependencies point one way:
-#   proto <- common <- (cli);  env (Eigen + abseil only) <- cli
+#   proto <- common <- policy (torch) <- learner <- cli
+#   env (Eigen + abseil only) <- policy, cli
 cmake_minimum_required(VERSION 3.25)
 project(crowdrl VERSION 0.1.0 LANGUAGES CXX)
 
@@ -34,10 +35,13 @@ find_package(Threads REQUIRED)
 find_package(absl CONFIG REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Protobuf REQUIRED)
+find_package(Torch REQUIRED)
 
 add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(env)
+add_subdirectory(policy)
+add_subdirectory(learner)
 add_subdirectory(cli)
 
 if(CROWDRL_BUILD_TESTS)

@@ -29,6 +29,7 @@ absl::Status RunSimRollout(const CommandContext& context);
 absl::Status RunSimOrca(const CommandContext& context);
 absl::Status RunEval(const CommandContext& context);
 absl::Status RunBenchEnv(const CommandContext& context);
+absl::Status RunBenchLearner(const CommandContext& context);
 absl::Status RunConfigCommand(const CommandContext& context);
 
 }  // namespace crowdrl::cli

@@ -22,6 +22,10 @@
 #include "env/evaluate.h"
 #include "env/robot_policy.h"
 #include "env/seeds.h"
+#include "learner/checkpoint.h"
+#include "learner/local_trainer.h"
+#include "policy/learned_robot_policy.h"
+#include "policy/policy.h"
 
 namespace crowdrl::cli {
 namespace {
@@ -44,7 +48,15 @@ std::string Cell(double v, const char* format) {
 }  // namespace
 
 absl::Status RunEval(const CommandContext& context) {
+  const std::string checkpoint = absl::GetFlag(FLAGS_checkpoint);
   std::vector<std::string> extra;
+  if (!checkpoint.empty() && !absl::GetFlag(FLAGS_robot_policy).empty()) {
+    return absl::InvalidArgumentError("--checkpoint and --robot_policy are exclusive");
+  }
+  if (!checkpoint.empty() && !absl::GetFlag(FLAGS_config).empty()) {
+    return absl::InvalidArgumentError(
+        "--checkpoint brings its own config; change it with --set, not --config");
+  }
   if (!absl::GetFlag(FLAGS_robot_policy).empty()) {
     extra.push_back(
         absl::StrCat("eval.robot_policy=", absl::GetFlag(FLAGS_robot_policy)));
@@ -58,7 +70,24 @@ absl::Status RunEval(const CommandContext& context) {
   if (absl::GetFlag(FLAGS_threads) >= 0) {
     extra.push_back(absl::StrCat("eval.threads=", absl::GetFlag(FLAGS_threads)));
   }
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, extra));
+  v1::RunConfig config;
+  std::vector<learner::CheckpointContents> learned;
+  if (checkpoint.empty()) {
+    CROWDRL_ASSIGN_OR_RETURN(config, LoadConfig(context, extra));
+  } else {
+    CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded,
+                             learner::LoadCheckpoint(checkpoint));
+    std::vector<std::string> overrides = context.overrides;
+    overrides.insert(overrides.end(), extra.begin(), extra.end());
+    CROWDRL_ASSIGN_OR_RETURN(config, OverrideRunConfig(loaded.config, overrides));
+    if (policy::SlotSizeFor(config.env()) != loaded.net->dims().slot_size) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "env.predictor / env.predict_steps give ", policy::SlotSizeFor(config.env()),
+          " numbers per human slot, but the checkpoint's network reads ",
+          loaded.net->dims().slot_size));
+    }
+    learned.push_back(std::move(loaded));
+  }
   CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
   if (counts.empty()) counts.push_back(config.env().human_num());
   const v1::EvalConfig& ev = config.eval();
@@ -68,10 +97,30 @@ absl::Status RunEval(const CommandContext& context) {
   const int threads = ev.threads() > 0
                           ? ev.threads()
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const std::string policy_name = ev.robot_policy();
-  const env::RobotPolicyFactory factory = [&policy_name]() {
-    return std::move(env::MakeRobotPolicy(policy_name)).value();
-  };
+  const std::string policy_name =
+      checkpoint.empty() ? ev.robot_policy() : absl::StrCat("checkpoint:", checkpoint);
+  env::RobotPolicyFactory factory;
+  std::mutex nets_mu;
+  size_t next_net = 0;  // each RunEpisodes worker takes its own network
+  if (checkpoint.empty()) {
+    factory = [&policy_name]() {
+      return std::move(env::MakeRobotPolicy(policy_name)).value();
+    };
+  } else {
+    // One network per worker thread, loaded up front; intra-op parallelism
+    // off so that results do not depend on the thread count.
+    torch::set_num_threads(1);
+    for (int t = 1; t < threads; ++t) {
+      CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents copy,
+                               learner::LoadCheckpoint(checkpoint));
+      learned.push_back(std::move(copy));
+    }
+    factory = [&learned, &nets_mu, &next_net]() -> std::unique_ptr<env::RobotPolicy> {
+      std::lock_guard<std::mutex> lock(nets_mu);
+      const size_t i = next_net++ % learned.size();
+      return std::make_unique<policy::LearnedRobotPolicy>(learned[i].net);
+    };
+  }
 
   std::vector<env::EvalMetrics> results;
   std::vector<double> wall;
@@ -92,6 +141,7 @@ absl::Status RunEval(const CommandContext& context) {
       }
     };
     const Clock::time_point start = Clock::now();
+    next_net = 0;
     const std::vector<env::EpisodeSummary> episodes =
         env::RunEpisodes(ToEnvParams(cell.env()), ToRewardParams(cell.reward()),
                          seeds, factory, options);
@@ -188,6 +238,59 @@ absl::Status RunBenchEnv(const CommandContext& context) {
     std::printf("| %d | %lld | %.2f | %.0f | %lld |\n", humans,
                 static_cast<long long>(steps), elapsed, steps / elapsed,
                 static_cast<long long>(episodes + 1));
+    std::fflush(stdout);
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace crowdrl::cli
+
+namespace crowdrl::cli {
+
+absl::Status RunBenchLearner(const CommandContext& context) {
+  const double seconds = absl::GetFlag(FLAGS_seconds);
+  if (!(seconds > 0 && seconds <= 600)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--seconds must be in (0, 600], got ", seconds));
+  }
+  std::printf(
+      "PPO update = ppo.num_envs x ppo.num_steps samples, ppo.epochs x "
+      "ppo.minibatches gradient steps; torch threads: %d\n\n"
+      "| policy | parameters | batch (envs x steps) | update (s) | PPO samples/s | "
+      "inference actions/s (batch of envs) |\n|---|---|---|---|---|---|\n",
+      torch::get_num_threads());
+  for (const std::string& kind : absl::GetFlag(FLAGS_policies)) {
+    CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config,
+                             LoadConfig(context, {absl::StrCat("policy.kind=", kind)}));
+    CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::LocalTrainer> trainer,
+                             learner::LocalTrainer::Create(config));
+    trainer->Iterate();  // warm-up: allocator, first-touch, Adam state
+    const learner::RolloutBatch batch = trainer->Collect();
+    // PPO updates on the same batch until the time is used (at least two).
+    int updates = 0;
+    double update_total = 0.0;
+    while (updates < 2 || update_total < seconds) {
+      update_total += trainer->ppo().Update(batch).update_seconds;
+      ++updates;
+    }
+    const double update_s = update_total / updates;
+    // Inference: one step for all envs, as an actor does.
+    policy::ActorCritic& net = trainer->ppo().net();
+    const torch::Tensor obs = batch.obs[0];
+    const torch::Tensor hidden = batch.hidden0;
+    const torch::Tensor starts = torch::zeros({batch.envs()});
+    int calls = 0;
+    const Clock::time_point start = Clock::now();
+    while (calls < 10 || Seconds(start) < seconds / 2) {
+      policy::Act(net, obs, hidden, starts, false, &trainer->ppo().generator());
+      ++calls;
+    }
+    const double act_s = Seconds(start);
+    std::printf("| %s | %lld | %lld x %lld | %.4f | %.0f | %.0f (%lld) |\n", kind.c_str(),
+                static_cast<long long>(net->ParameterCount()),
+                static_cast<long long>(batch.envs()), static_cast<long long>(batch.steps()),
+                update_s, batch.envs() * batch.steps() / update_s,
+                calls * batch.envs() / act_s, static_cast<long long>(batch.envs()));
     std::fflush(stdout);
   }
   return absl::OkStatus();

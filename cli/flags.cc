@@ -36,6 +36,13 @@ ABSL_FLAG(std::string, predictor, "",
           "Human-slot predictor (env.predictor): none | const_vel | truth. "
           "Empty: from the config.");
 ABSL_FLAG(double, seconds, 3.0, "Wall time per measurement (s).");
+ABSL_FLAG(std::string, checkpoint, "",
+          "Checkpoint file of a learned policy; its stored config is the base "
+          "that --set and the other flags override.");
+ABSL_FLAG(bool, describe_policy, false,
+          "Also print the network of policy.kind: sizes and parameter count.");
+ABSL_FLAG(std::vector<std::string>, policies, std::vector<std::string>({"lite", "crowdnav"}),
+          "Comma list of policy kinds to benchmark (lite, crowdnav, dsrnn).");
 
 namespace crowdrl::cli {
 

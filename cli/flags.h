@@ -19,5 +19,8 @@ ABSL_DECLARE_FLAG(std::string, protocol);
 ABSL_DECLARE_FLAG(int32_t, threads);
 ABSL_DECLARE_FLAG(std::string, predictor);
 ABSL_DECLARE_FLAG(double, seconds);
+ABSL_DECLARE_FLAG(std::string, checkpoint);
+ABSL_DECLARE_FLAG(bool, describe_policy);
+ABSL_DECLARE_FLAG(std::vector<std::string>, policies);
 
 #endif  // CROWDRL_CLI_FLAGS_H_

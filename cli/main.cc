@@ -15,6 +15,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "cli/commands.h"
+#include "policy/allocator.h"
 
 namespace crowdrl::cli {
 namespace {
@@ -42,19 +43,25 @@ const std::vector<Command>& Commands() {
        {"input", "out", "config"},
        RunSimOrca},
       {{"eval"},
-       "Evaluate a scripted robot policy on the test cases; prints the "
-       "metrics table (SR, collision, timeout, NT, PL, ITR, SD).",
-       {"robot_policy", "cases", "humans", "protocol", "threads", "out",
-        "config"},
+       "Evaluate a scripted robot policy or a learned checkpoint on the test "
+       "cases; prints the metrics table (SR, collision, timeout, NT, PL, ITR, "
+       "SD).",
+       {"robot_policy", "checkpoint", "cases", "humans", "protocol", "threads",
+        "out", "config"},
        RunEval},
       {{"bench", "env"},
        "Env steps per second on one thread (goal-seeking robot, auto-reset).",
        {"humans", "predictor", "seconds", "config"},
        RunBenchEnv},
+      {{"bench", "learner"},
+       "PPO update time and samples/s, and batched inference actions/s, per "
+       "policy kind.",
+       {"policies", "seconds", "config"},
+       RunBenchLearner},
       {{"config"},
        "Print the effective config (default < --config < --set) as text "
-       "format.",
-       {"config"},
+       "format; --describe_policy prints the network instead.",
+       {"describe_policy", "config"},
        RunConfigCommand},
   };
   return *commands;
@@ -165,4 +172,7 @@ int Main(int argc, char** argv) {
 }  // namespace
 }  // namespace crowdrl::cli
 
-int main(int argc, char** argv) { return crowdrl::cli::Main(argc, argv); }
+int main(int argc, char** argv) {
+  crowdrl::policy::TuneAllocatorForTorch();
+  return crowdrl::cli::Main(argc, argv);
+}

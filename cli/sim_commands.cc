@@ -18,6 +18,7 @@
 #include "env/crowd_env.h"
 #include "env/orca_query.h"
 #include "env/robot_policy.h"
+#include "policy/policy.h"
 
 namespace crowdrl::cli {
 namespace {
@@ -190,7 +191,25 @@ absl::Status RunSimOrca(const CommandContext& context) {
 
 absl::Status RunConfigCommand(const CommandContext& context) {
   CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, {}));
-  return WriteText(absl::GetFlag(FLAGS_out), ConfigToText(config));
+  if (!absl::GetFlag(FLAGS_describe_policy)) {
+    return WriteText(absl::GetFlag(FLAGS_out), ConfigToText(config));
+  }
+  CROWDRL_ASSIGN_OR_RETURN(policy::ActorCritic net, policy::MakeNetwork(config));
+  const policy::NetworkDims& d = net->dims();
+  const int slots = config.env().human_num();
+  std::string text = absl::StrFormat(
+      "policy.kind: %s\n"
+      "input: robot 9, %d human slots x %d (env.predictor %s) + mask\n"
+      "robot embedding R: %d\nhuman embedding E: %d\n"
+      "human-human self-attention A: %s\nhuman feature F: %d\n"
+      "robot-human attention key K: %d\nnode embedding N: %d\nGRU hidden G: %d\n"
+      "output O: %d\nparameters: %d\n",
+      d.kind, slots, d.slot_size, config.env().predictor(), d.robot_embed, d.human_embed,
+      d.attn_size > 0 ? absl::StrFormat("%d, %d heads", d.attn_size, d.attn_heads)
+                      : std::string("none"),
+      d.human_feature, d.rh_key, d.node_embed, d.gru_hidden, d.output,
+      net->ParameterCount());
+  return WriteText(absl::GetFlag(FLAGS_out), text);
 }
 
 }  // namespace crowdrl::cli

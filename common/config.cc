@@ -258,6 +258,33 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.OneOf("eval.protocol", ev.protocol(), {"crowdrl", "crowdnav"});
   v.InRange("eval.threads", ev.threads(), 0, 256);
   v.OneOf("eval.robot_policy", ev.robot_policy(), {"zero", "goal", "orca"});
+
+  v.OneOf("policy.kind", c.policy().kind(), {"lite", "crowdnav", "dsrnn"});
+  v.InRange("policy.init_log_std", c.policy().init_log_std(), -5, 2);
+  const v1::PpoConfig& p = c.ppo();
+  v.InRange("ppo.num_envs", p.num_envs(), 1, 4096);
+  v.InRange("ppo.num_steps", p.num_steps(), 1, 10000);
+  v.InRange("ppo.epochs", p.epochs(), 1, 100);
+  v.InRange("ppo.minibatches", p.minibatches(), 1, p.num_envs() > 0 ? p.num_envs() : 1);
+  if (p.num_envs() > 0 && p.minibatches() > 0) {
+    v.Rule(p.num_envs() % p.minibatches() == 0, "ppo.minibatches",
+           absl::StrCat("a divisor of ppo.num_envs (", p.num_envs(), ")"),
+           p.minibatches());
+  }
+  v.InRange("ppo.clip_param", p.clip_param(), 0, 1);
+  v.NonNegative("ppo.value_loss_coef", p.value_loss_coef());
+  v.NonNegative("ppo.entropy_coef", p.entropy_coef());
+  v.Positive("ppo.max_grad_norm", p.max_grad_norm());
+  v.InRange("ppo.gamma", p.gamma(), 0, 1);
+  v.InRange("ppo.gae_lambda", p.gae_lambda(), 0, 1);
+  v.Positive("ppo.lr", p.lr());
+  v.Positive("ppo.adam_eps", p.adam_eps());
+  v.Rule(p.max_ratio() > 1, "ppo.max_ratio", "> 1", p.max_ratio());
+  v.Rule(p.total_env_steps() > 0, "ppo.total_env_steps", "> 0",
+         static_cast<double>(p.total_env_steps()));
+  v.InRange("checkpoint.keep_last", c.checkpoint().keep_last(), 1, 1000);
+  v.NonNegative("checkpoint.every_updates", c.checkpoint().every_updates());
+  v.NonNegative("checkpoint.every_seconds", c.checkpoint().every_seconds());
   return v.status();
 }
 
@@ -267,6 +294,11 @@ absl::StatusOr<v1::RunConfig> LoadRunConfig(
   CROWDRL_RETURN_IF_ERROR(
       MergeConfigText(DefaultConfigText(), "<embedded default>", &config));
   if (!path.empty()) CROWDRL_RETURN_IF_ERROR(MergeConfigFile(path, &config));
+  return OverrideRunConfig(std::move(config), overrides);
+}
+
+absl::StatusOr<v1::RunConfig> OverrideRunConfig(
+    v1::RunConfig config, const std::vector<std::string>& overrides) {
   for (const std::string& o : overrides) {
     CROWDRL_RETURN_IF_ERROR(ApplyOverride(o, &config));
   }

@@ -37,6 +37,10 @@ absl::Status ValidateRunConfig(const v1::RunConfig& config);
 absl::StatusOr<v1::RunConfig> LoadRunConfig(
     const std::string& path, const std::vector<std::string>& overrides);
 
+// Applies the overrides in order onto `base`, then validates.
+absl::StatusOr<v1::RunConfig> OverrideRunConfig(
+    v1::RunConfig base, const std::vector<std::string>& overrides);
+
 // The effective config as text format.
 std::string ConfigToText(const v1::RunConfig& config);
 

@@ -7,11 +7,11 @@
 namespace crowdrl::env {
 
 EnvBatch::EnvBatch(int num_envs, const EnvParams& params,
-                   const RewardParams& reward, SeedFn seed_fn)
+                   const RewardParams& reward, SeedFn seed_fn, uint32_t run_seed)
     : seed_fn_(std::move(seed_fn)), obs_size_(CrowdEnv::ObservationSize(params)) {
   if (!seed_fn_) {
-    seed_fn_ = [num_envs](int env_index, int64_t episode) {
-      return TrainingSeed(env_index, num_envs, episode);
+    seed_fn_ = [num_envs, run_seed](int env_index, int64_t episode) {
+      return TrainingSeed(env_index, num_envs, episode, run_seed);
     };
   }
   envs_.reserve(num_envs);

@@ -18,9 +18,9 @@ class EnvBatch {
  public:
   using SeedFn = std::function<uint32_t(int env_index, int64_t episode)>;
 
-  // Default seeds: TrainingSeed(env_index, num_envs, episode).
+  // Default seeds: TrainingSeed(env_index, num_envs, episode, run_seed).
   EnvBatch(int num_envs, const EnvParams& params, const RewardParams& reward,
-           SeedFn seed_fn = nullptr);
+           SeedFn seed_fn = nullptr, uint32_t run_seed = 0);
 
   int size() const { return static_cast<int>(envs_.size()); }
   int observation_size() const { return obs_size_; }

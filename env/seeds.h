@@ -18,10 +18,15 @@ inline constexpr uint32_t kTrainSeedBase = 2425;  // 2000 + 425
 inline constexpr int kMaxTestCases = 1000;
 
 // Seed of training episode `episode` of env `env_index` out of `num_envs`
-// parallel envs (CrowdNav++'s 2425 + rank + nenv * j).
-inline uint32_t TrainingSeed(int env_index, int num_envs, int64_t episode) {
-  return static_cast<uint32_t>(kTrainSeedBase + env_index +
-                               static_cast<int64_t>(num_envs) * episode);
+// parallel envs. Run seed 0 gives CrowdNav++'s 2425 + rank + nenv * j; other
+// run seeds shift the sequence. Always >= kTrainSeedBase (wraps below 2^32).
+inline uint32_t TrainingSeed(int env_index, int num_envs, int64_t episode,
+                             uint32_t run_seed = 0) {
+  constexpr uint64_t kSpan = (uint64_t{1} << 32) - kTrainSeedBase;
+  const uint64_t offset = static_cast<uint64_t>(run_seed) * 1000003ULL +
+                          static_cast<uint64_t>(env_index) +
+                          static_cast<uint64_t>(num_envs) * static_cast<uint64_t>(episode);
+  return static_cast<uint32_t>(kTrainSeedBase + offset % kSpan);
 }
 
 // The seeds of an evaluation of `cases` episodes:

@@ -38,6 +38,12 @@ crowdrl_test(common_test unit
 crowdrl_test(configs_conformance_test unit
   SOURCES configs_conformance_test.cc
   LIBS crowdrl_env crowdrl_common)
+crowdrl_test(learner_test unit
+  SOURCES policy/networks_test.cc learner/ppo_test.cc learner/checkpoint_test.cc
+  LIBS crowdrl_learner crowdrl_policy crowdrl_common)
+crowdrl_test(learning_test slow
+  SOURCES learner/learning_test.cc
+  LIBS crowdrl_learner crowdrl_policy crowdrl_env crowdrl_common)
 crowdrl_test(cli_test integration
   SOURCES cli/crowdrl_cli_test.cc
   LIBS absl::strings)

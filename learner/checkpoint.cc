@@ -1,0 +1,205 @@
+#include "learner/checkpoint.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "common/config.h"
+#include "policy/policy.h"
+
+namespace crowdrl::learner {
+namespace {
+
+constexpr char kFormat[] = "crowdrl-checkpoint-v1";
+
+std::string Shape(const torch::Tensor& t) {
+  std::string s = "[";
+  for (int64_t i = 0; i < t.dim(); ++i) absl::StrAppend(&s, i ? ", " : "", t.size(i));
+  return s + "]";
+}
+
+// The weights travel as two parallel lists: parameter names and tensors.
+void WriteWeights(torch::serialize::OutputArchive& archive, policy::ActorCritic& net) {
+  c10::List<std::string> names;
+  c10::List<at::Tensor> tensors;
+  for (const auto& item : net->named_parameters()) {
+    names.push_back(item.key());
+    tensors.push_back(item.value().detach());
+  }
+  archive.write("param_names", c10::IValue(names));
+  archive.write("params", c10::IValue(tensors));
+}
+
+// Copies the stored parameters into `net`, checking names and shapes first.
+absl::Status LoadWeights(const std::string& path, torch::serialize::InputArchive& archive,
+                         policy::ActorCritic& net) {
+  c10::IValue names_value, tensors_value;
+  archive.read("param_names", names_value);
+  archive.read("params", tensors_value);
+  const c10::List<c10::IValue> names = names_value.toList();
+  const c10::List<at::Tensor> tensors = tensors_value.toTensorList();
+  std::map<std::string, at::Tensor> stored_by_name;
+  for (size_t i = 0; i < names.size() && i < tensors.size(); ++i) {
+    stored_by_name[names.get(i).toStringRef()] = tensors.get(i);
+  }
+  torch::NoGradGuard no_grad;
+  const auto params = net->named_parameters();
+  if (stored_by_name.size() != params.size()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "checkpoint ", path, " holds ", stored_by_name.size(), " parameters, the network has ",
+        params.size(), ": it was written by a different network architecture"));
+  }
+  for (const auto& item : params) {
+    const auto it = stored_by_name.find(item.key());
+    if (it == stored_by_name.end()) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "checkpoint ", path, " has no parameter ", item.key(),
+          ": it was written by a different network architecture"));
+    }
+    const at::Tensor& stored = it->second;
+    if (!stored.sizes().equals(item.value().sizes())) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "checkpoint ", path, ": parameter ", item.key(), " has shape ", Shape(stored),
+          ", expected ", Shape(item.value()), " (a different network architecture)"));
+    }
+    item.value().copy_(stored);
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+std::string CheckpointPath(const std::string& dir, int64_t updates) {
+  return absl::StrFormat("%s/ckpt-%09d.pt", dir, updates);
+}
+
+absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config,
+                            const TrainingCounters& counters, policy::ActorCritic& net,
+                            torch::optim::Optimizer* optimizer, at::Generator* generator) {
+  const std::string tmp = path + ".tmp";
+  try {
+    torch::serialize::OutputArchive archive;
+    archive.write("format", c10::IValue(std::string(kFormat)));
+    archive.write("config", c10::IValue(ConfigToText(config)));
+    archive.write("counters", torch::tensor({counters.updates, counters.env_steps,
+                                             counters.policy_version},
+                                            torch::kInt64));
+    if (generator != nullptr) archive.write("generator", generator->get_state());
+    WriteWeights(archive, net);
+    if (optimizer != nullptr) {
+      torch::serialize::OutputArchive opt;
+      optimizer->save(opt);
+      archive.write("optimizer", opt);
+    }
+    archive.save_to(tmp);
+  } catch (const c10::Error& e) {
+    std::remove(tmp.c_str());
+    return absl::InternalError(
+        absl::StrCat("writing checkpoint ", path, " failed: ", e.what_without_backtrace()));
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    return absl::InternalError(
+        absl::StrCat("renaming ", tmp, " to ", path, " failed: ", ec.message()));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
+                                                  policy::ActorCritic* expected,
+                                                  torch::optim::Optimizer* optimizer,
+                                                  at::Generator* generator) {
+  if (!std::filesystem::exists(path)) {
+    return absl::NotFoundError(absl::StrCat("checkpoint ", path, " does not exist"));
+  }
+  CheckpointContents out;
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path);
+    c10::IValue format;
+    if (!archive.try_read("format", format) || !format.isString() ||
+        format.toStringRef() != kFormat) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("checkpoint ", path, " is not a ", kFormat, " file"));
+    }
+    c10::IValue config_text;
+    archive.read("config", config_text);
+    const absl::Status parsed = MergeConfigText(config_text.toStringRef(),
+                                                absl::StrCat(path, " (config)"), &out.config);
+    if (!parsed.ok()) return parsed;
+    torch::Tensor counters;
+    archive.read("counters", counters);
+    if (counters.numel() != 3) {
+      return absl::InvalidArgumentError(absl::StrCat("checkpoint ", path, ": bad counters"));
+    }
+    out.counters = {counters[0].item<int64_t>(), counters[1].item<int64_t>(),
+                    counters[2].item<int64_t>()};
+    if (expected != nullptr) {
+      out.net = *expected;
+    } else {
+      absl::StatusOr<policy::ActorCritic> net = policy::MakeNetwork(out.config);
+      if (!net.ok()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("checkpoint ", path, ": ", net.status().message()));
+      }
+      out.net = *net;
+    }
+    const absl::Status weights = LoadWeights(path, archive, out.net);
+    if (!weights.ok()) return weights;
+    if (optimizer != nullptr) {
+      torch::serialize::InputArchive opt;
+      if (!archive.try_read("optimizer", opt)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("checkpoint ", path, " has no optimizer state to resume from"));
+      }
+      optimizer->load(opt);
+    }
+    if (generator != nullptr) {
+      torch::Tensor state;
+      if (archive.try_read("generator", state)) generator->set_state(state);
+    }
+  } catch (const c10::Error& e) {
+    return absl::DataLossError(absl::StrCat("checkpoint ", path,
+                                            " is corrupt or truncated: ",
+                                            e.what_without_backtrace()));
+  } catch (const std::exception& e) {
+    return absl::DataLossError(
+        absl::StrCat("checkpoint ", path, " is corrupt or truncated: ", e.what()));
+  }
+  return out;
+}
+
+std::vector<std::string> ListCheckpoints(const std::string& dir) {
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (absl::StartsWith(name, "ckpt-") && absl::EndsWith(name, ".pt")) {
+      files.push_back(entry.path().string());
+    }
+  }
+  std::sort(files.begin(), files.end());  // zero-padded update counts
+  return files;
+}
+
+absl::Status PruneCheckpoints(const std::string& dir, int keep_last) {
+  std::vector<std::string> files = ListCheckpoints(dir);
+  for (size_t i = 0; i + keep_last < files.size(); ++i) {
+    std::error_code ec;
+    std::filesystem::remove(files[i], ec);
+    if (ec) {
+      return absl::InternalError(
+          absl::StrCat("removing old checkpoint ", files[i], " failed: ", ec.message()));
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace crowdrl::learner

@@ -1,0 +1,58 @@
+// Checkpoints: one LibTorch archive per file holding the format tag, the
+// effective run config (text format), counters, the sampling generator state,
+// the network weights and (optionally) the Adam state. Written to a temp file
+// and renamed, so a reader never sees a half-written checkpoint; older files
+// beyond checkpoint.keep_last are removed. Every failure names the path.
+#ifndef CROWDRL_LEARNER_CHECKPOINT_H_
+#define CROWDRL_LEARNER_CHECKPOINT_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "crowdrl/v1/config.pb.h"
+#include "policy/networks.h"
+
+namespace crowdrl::learner {
+
+struct TrainingCounters {
+  int64_t updates = 0;
+  int64_t env_steps = 0;
+  int64_t policy_version = 0;
+};
+
+struct CheckpointContents {
+  v1::RunConfig config;
+  TrainingCounters counters;
+  policy::ActorCritic net{nullptr};
+};
+
+// "<dir>/ckpt-<updates, 9 digits>.pt".
+std::string CheckpointPath(const std::string& dir, int64_t updates);
+
+// optimizer and generator may be null.
+absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config,
+                            const TrainingCounters& counters, policy::ActorCritic& net,
+                            torch::optim::Optimizer* optimizer, at::Generator* generator);
+
+// Rebuilds the network from the stored config and loads its weights. With a
+// non-null `expected` network, every parameter must match its shape (a
+// checkpoint of another architecture is rejected) and the weights are loaded
+// into it; optimizer / generator state is restored when given.
+absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
+                                                  policy::ActorCritic* expected = nullptr,
+                                                  torch::optim::Optimizer* optimizer = nullptr,
+                                                  at::Generator* generator = nullptr);
+
+// Checkpoint files in dir, oldest first.
+std::vector<std::string> ListCheckpoints(const std::string& dir);
+// Removes all but the newest keep_last checkpoints.
+absl::Status PruneCheckpoints(const std::string& dir, int keep_last);
+
+}  // namespace crowdrl::learner
+
+#endif  // CROWDRL_LEARNER_CHECKPOINT_H_

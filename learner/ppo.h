@@ -1,0 +1,103 @@
+// Proximal Policy Optimisation (Schulman et al. 2017, clipped objective) for
+// the recurrent actor-critic, as CrowdNav++ runs it (pytorch-a2c-ppo-acktr):
+// GAE(gamma, lambda) with timeouts treated as terminal, per-update advantage
+// normalisation, minibatches by env with whole T-step sequences, clipped policy
+// and value losses, gradient-norm clipping, Adam. The ratio is taken against
+// the behaviour log-probs carried with the data (stale data in async mode) and
+// clamped to ppo.max_ratio before clipping.
+#ifndef CROWDRL_LEARNER_PPO_H_
+#define CROWDRL_LEARNER_PPO_H_
+
+#include <cstdint>
+#include <memory>
+
+#include <torch/torch.h>
+
+#include "crowdrl/v1/config.pb.h"
+#include "policy/networks.h"
+
+namespace crowdrl::learner {
+
+// T steps x E envs, time-major. The first step of every env sequence carries
+// the recurrent state it started from. bootstrap_value is V of the
+// observation after the last step, computed where the data was collected
+// (with the behaviour weights, as CrowdNav++ computes next_value).
+struct RolloutBatch {
+  torch::Tensor obs;        // [T, E, D]
+  torch::Tensor starts;     // [T, E]: 1 where an episode begins at that obs
+  torch::Tensor hidden0;    // [E, G]: GRU state before step 0
+  torch::Tensor actions;    // [T, E, 2]
+  torch::Tensor log_probs;  // [T, E]: behaviour log-probabilities
+  torch::Tensor values;     // [T, E]: behaviour value estimates
+  torch::Tensor rewards;    // [T, E]
+  torch::Tensor dones;      // [T, E]: 1 when the episode ended at this step
+  torch::Tensor bootstrap_value;  // [E]
+  int64_t steps() const { return actions.size(0); }
+  int64_t envs() const { return actions.size(1); }
+};
+
+struct Advantages {
+  torch::Tensor advantages;  // [T, E]
+  torch::Tensor returns;     // [T, E] = advantages + values
+};
+
+// GAE: delta_t = r_t + gamma V_{t+1} (1 - done_t) - V_t,
+//      A_t = delta_t + gamma lambda (1 - done_t) A_{t+1},
+// with V_T = bootstrap_value [E]. A timeout is a done like any other.
+Advantages ComputeGae(const torch::Tensor& rewards, const torch::Tensor& values,
+                      const torch::Tensor& dones, const torch::Tensor& bootstrap_value,
+                      double gamma, double lambda);
+
+struct LossTerms {
+  torch::Tensor policy_loss;  // -mean(min(r A, clip(r) A))
+  torch::Tensor value_loss;   // 0.5 mean(max((V - R)^2, (V_clip - R)^2))
+  torch::Tensor entropy;      // mean entropy
+  torch::Tensor total;        // value_coef * value + policy - entropy_coef * entropy
+  torch::Tensor approx_kl;    // mean((r - 1) - log r)
+  torch::Tensor clip_fraction;  // mean(|r - 1| > clip)
+};
+
+// The PPO loss on one minibatch (flat tensors of equal length).
+LossTerms ComputePpoLoss(const torch::Tensor& log_probs, const torch::Tensor& old_log_probs,
+                         const torch::Tensor& advantages, const torch::Tensor& values,
+                         const torch::Tensor& old_values, const torch::Tensor& returns,
+                         const torch::Tensor& entropy, const v1::PpoConfig& config);
+
+struct PpoStats {
+  double policy_loss = 0.0;
+  double value_loss = 0.0;
+  double entropy = 0.0;
+  double approx_kl = 0.0;
+  double clip_fraction = 0.0;
+  double grad_norm = 0.0;       // before clipping, mean over minibatches
+  double explained_variance = 0.0;
+  double lr = 0.0;
+  double samples_per_second = 0.0;  // T * E / update wall time
+  double update_seconds = 0.0;
+};
+
+class PpoLearner {
+ public:
+  PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uint64_t seed);
+
+  // One update on the batch: epochs x minibatches gradient steps.
+  PpoStats Update(const RolloutBatch& batch);
+
+  // Learning rate for a budget fraction already used (linear decay if on).
+  double LearningRate(int64_t env_steps) const;
+  void SetLearningRate(double lr);
+
+  policy::ActorCritic& net() { return net_; }
+  torch::optim::Adam& optimizer() { return *optimizer_; }
+  at::Generator& generator() { return generator_; }
+
+ private:
+  policy::ActorCritic net_;
+  v1::PpoConfig config_;
+  std::unique_ptr<torch::optim::Adam> optimizer_;
+  at::Generator generator_;
+};
+
+}  // namespace crowdrl::learner
+
+#endif  // CROWDRL_LEARNER_PPO_H_

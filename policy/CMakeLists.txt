@@ -1,0 +1,7 @@
+# LibTorch networks and inference, shared by actors and the learner.
+add_library(crowdrl_policy allocator.cc learned_robot_policy.cc networks.cc policy.cc)
+add_library(crowdrl::policy ALIAS crowdrl_policy)
+target_include_directories(crowdrl_policy PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crowdrl_policy
+  PUBLIC torch crowdrl_common crowdrl_env absl::status absl::statusor
+  PRIVATE crowdrl_warnings)

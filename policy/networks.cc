@@ -1,0 +1,230 @@
+#include "policy/networks.h"
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+
+namespace crowdrl::policy {
+namespace {
+
+namespace nn = torch::nn;
+
+constexpr int kRobotSize = 9;
+constexpr int kRobotNodeSize = 7;
+
+nn::Linear OrthoLinear(int in, int out, double gain) {
+  nn::Linear linear(in, out);
+  torch::NoGradGuard no_grad;
+  nn::init::orthogonal_(linear->weight, gain);
+  nn::init::zeros_(linear->bias);
+  return linear;
+}
+
+}  // namespace
+
+absl::StatusOr<NetworkDims> DimsFor(const v1::PolicyConfig& config, int slot_size) {
+  NetworkDims d;
+  d.kind = config.kind();
+  d.slot_size = slot_size;
+  d.init_log_std = config.init_log_std();
+  if (config.kind() == "lite") {
+    return d;  // the struct defaults are the lite sizes
+  }
+  if (config.kind() == "crowdnav" || config.kind() == "dsrnn") {
+    d.robot_embed = 256;
+    d.human_embed = 128;
+    d.attn_size = config.kind() == "crowdnav" ? 512 : 0;
+    d.attn_heads = config.kind() == "crowdnav" ? 8 : 0;
+    d.human_feature = 256;
+    d.rh_key = 64;
+    d.node_embed = 64;
+    d.gru_hidden = 128;
+    d.output = 256;
+    return d;
+  }
+  return absl::InvalidArgumentError(absl::StrCat(
+      "policy.kind must be one of lite, crowdnav, dsrnn, got \"", config.kind(), "\""));
+}
+
+int HumanSlots(int obs_size, int slot_size) {
+  return (obs_size - kRobotSize - 1) / (slot_size + 1);
+}
+
+ObsView SplitObservation(const torch::Tensor& obs, int slot_size) {
+  const int64_t b = obs.size(0);
+  const int h = HumanSlots(static_cast<int>(obs.size(1)), slot_size);
+  ObsView view;
+  // CrowdNav++ feeds [temporal_edges (vx, vy), robot_node (7)].
+  view.robot = torch::cat({obs.slice(1, kRobotNodeSize, kRobotSize),
+                           obs.slice(1, 0, kRobotNodeSize)},
+                          1);
+  view.humans = obs.slice(1, kRobotSize, kRobotSize + h * slot_size).reshape({b, h, slot_size});
+  const int64_t mask_at = kRobotSize + static_cast<int64_t>(h) * slot_size;
+  view.mask = obs.slice(1, mask_at, mask_at + h);
+  return view;
+}
+
+ActorCriticImpl::ActorCriticImpl(const NetworkDims& d) : dims_(d) {
+  const double root2 = std::sqrt(2.0);
+  robot_linear_ = register_module(
+      "robot_linear", nn::Sequential(OrthoLinear(kRobotSize, d.robot_embed, root2),
+                                     nn::ReLU()));
+  if (d.attn_size > 0) {
+    human_embed_ = register_module(
+        "human_embed",
+        nn::Sequential(nn::Linear(d.slot_size, d.human_embed), nn::ReLU(),
+                       nn::Linear(d.human_embed, d.attn_size), nn::ReLU()));
+    q_ = register_module("q", nn::Linear(d.attn_size, d.attn_size));
+    k_ = register_module("k", nn::Linear(d.attn_size, d.attn_size));
+    v_ = register_module("v", nn::Linear(d.attn_size, d.attn_size));
+    // The parameters of torch.nn.MultiheadAttention(A, heads), with its
+    // initialisation (Xavier-uniform input projection, zero biases).
+    in_proj_weight_ = register_parameter("in_proj_weight",
+                                         torch::empty({3 * d.attn_size, d.attn_size}));
+    in_proj_bias_ = register_parameter("in_proj_bias", torch::zeros({3 * d.attn_size}));
+    {
+      torch::NoGradGuard no_grad;
+      nn::init::xavier_uniform_(in_proj_weight_);
+    }
+    out_proj_ = register_module("out_proj", nn::Linear(d.attn_size, d.attn_size));
+    {
+      torch::NoGradGuard no_grad;
+      nn::init::zeros_(out_proj_->bias);
+    }
+    spatial_linear_ = register_module(
+        "spatial_linear",
+        nn::Sequential(OrthoLinear(d.attn_size, d.human_feature, root2), nn::ReLU()));
+  } else {
+    spatial_linear_ = register_module(
+        "spatial_linear",
+        nn::Sequential(OrthoLinear(d.slot_size, d.human_embed, root2), nn::ReLU(),
+                       OrthoLinear(d.human_embed, d.human_feature, root2), nn::ReLU()));
+  }
+  rh_query_ = register_module("rh_query", nn::Linear(d.robot_embed, d.rh_key));
+  rh_key_ = register_module("rh_key", nn::Linear(d.human_feature, d.rh_key));
+  robot_node_ = register_module("robot_node", nn::Linear(d.robot_embed, d.node_embed));
+  attn_node_ = register_module("attn_node", nn::Linear(d.human_feature, d.node_embed));
+  gru_ = register_module("gru", nn::GRUCell(2 * d.node_embed, d.gru_hidden));
+  gru_out_ = register_module("gru_out", nn::Linear(d.gru_hidden, d.output));
+  actor_ = register_module(
+      "actor", nn::Sequential(OrthoLinear(d.output, d.output, root2), nn::Tanh(),
+                              OrthoLinear(d.output, d.output, root2), nn::Tanh()));
+  critic_ = register_module(
+      "critic", nn::Sequential(OrthoLinear(d.output, d.output, root2), nn::Tanh(),
+                               OrthoLinear(d.output, d.output, root2), nn::Tanh()));
+  mean_head_ = register_module("mean_head", OrthoLinear(d.output, 2, 1.0));
+  value_head_ = register_module("value_head", OrthoLinear(d.output, 1, root2));
+  log_std_ = register_parameter("log_std", torch::full({2}, d.init_log_std));
+}
+
+torch::Tensor ActorCriticImpl::EncodeHumans(const torch::Tensor& humans,
+                                            const torch::Tensor& mask) {
+  if (dims_.attn_size == 0) return spatial_linear_->forward(humans);
+  // CrowdNav++: q/k/v linears, then torch.nn.MultiheadAttention (its own
+  // input projection, scaled dot products per head, key padding mask, output
+  // projection), written out here on batch-first tensors.
+  const torch::Tensor e = human_embed_->forward(humans);  // [B, H, A]
+  const int64_t b = e.size(0), h = e.size(1);
+  const int64_t heads = dims_.attn_heads, d = dims_.attn_size / heads;
+  const std::vector<torch::Tensor> w = in_proj_weight_.chunk(3, 0);
+  const std::vector<torch::Tensor> bias = in_proj_bias_.chunk(3, 0);
+  // Heads are packed into one [heads*H, heads*H] product per sample and the
+  // cross-head blocks masked out: LibTorch's CPU bmm dispatches once per
+  // matrix, so `heads` times fewer (slightly larger) matrices are faster.
+  auto project = [&](torch::nn::Linear& pre, int i) {
+    return torch::nn::functional::linear(pre->forward(e), w[i], bias[i])
+        .view({b, h, heads, d})
+        .transpose(1, 2)
+        .reshape({b, heads * h, d});  // row = head * H + slot
+  };
+  const torch::Tensor q = project(q_, 0), k = project(k_, 1), v = project(v_, 2);
+  const torch::Tensor head = torch::arange(heads, torch::kLong).repeat_interleave(h);
+  const torch::Tensor other_head = head.view({-1, 1}).ne(head.view({1, -1}));
+  const torch::Tensor hidden_key = mask.eq(0).repeat({1, heads}).view({b, 1, heads * h});
+  torch::Tensor scores = torch::bmm(q, k.transpose(1, 2)) / std::sqrt(static_cast<double>(d));
+  scores = scores.masked_fill(torch::logical_or(other_head.unsqueeze(0), hidden_key),
+                              -std::numeric_limits<float>::infinity());
+  const torch::Tensor z = torch::bmm(torch::softmax(scores, -1), v)  // [B, heads*H, d]
+                              .view({b, heads, h, d})
+                              .transpose(1, 2)
+                              .reshape({b, h, -1});
+  return spatial_linear_->forward(out_proj_->forward(z));
+}
+
+ActorCriticOutput ActorCriticImpl::Forward(const torch::Tensor& obs,
+                                           const torch::Tensor& hidden,
+                                           const torch::Tensor& starts) {
+  const int64_t batch = hidden.size(0);
+  const int64_t steps = obs.size(0) / batch;
+  ObsView view = SplitObservation(obs, dims_.slot_size);
+  const int64_t h = view.mask.size(1);
+  const torch::Tensor robot = robot_linear_->forward(view.robot);  // [TB, R]
+  torch::Tensor attended;  // [TB, F]
+  if (h == 0) {
+    attended = torch::zeros({robot.size(0), dims_.human_feature});  // no slots at all
+  } else {
+    // No visible human: attend to slot 0 (15s), as CrowdNav++'s dummy human.
+    const torch::Tensor none_visible = view.mask.sum(1, /*keepdim=*/true).eq(0);
+    torch::Tensor first = torch::zeros_like(view.mask);
+    first.select(1, 0).fill_(1.0f);
+    const torch::Tensor full_mask = torch::where(none_visible, first, view.mask);
+    // Slots hidden in every row of the batch contribute exactly nothing (their
+    // keys are masked and their attention weights are 0): drop them. The
+    // temperature below still uses all H slots, as CrowdNav++.
+    const int64_t used = full_mask.amax(0).nonzero().max().item<int64_t>() + 1;
+    const torch::Tensor mask = full_mask.slice(1, 0, used);
+    const torch::Tensor humans =
+        EncodeHumans(view.humans.slice(1, 0, used), mask);  // [TB, used, F]
+    const torch::Tensor query = rh_query_->forward(robot).unsqueeze(1);
+    const torch::Tensor keys = rh_key_->forward(humans);
+    // CrowdNav++ scales the dot products by H / sqrt(K).
+    const double temperature = static_cast<double>(h) / std::sqrt(dims_.rh_key);
+    torch::Tensor score = (keys * query).sum(-1) * temperature;
+    score = score.masked_fill(mask.eq(0), -1e9);
+    const torch::Tensor weights = torch::softmax(score, -1);
+    attended = (weights.unsqueeze(-1) * humans).sum(1);
+  }
+
+  const torch::Tensor x =
+      torch::cat({torch::relu(robot_node_->forward(robot)),
+                  torch::relu(attn_node_->forward(attended))},
+                 1)
+          .view({steps, batch, -1});
+  const torch::Tensor keep = (1.0f - starts).view({steps, batch, 1});
+  torch::Tensor hx = hidden;
+  std::vector<torch::Tensor> outputs;
+  outputs.reserve(steps);
+  for (int64_t t = 0; t < steps; ++t) {
+    hx = gru_->forward(x[t], hx * keep[t]);
+    outputs.push_back(hx);
+  }
+  const torch::Tensor y = gru_out_->forward(torch::stack(outputs).view({steps * batch, -1}));
+  ActorCriticOutput out;
+  out.mean = mean_head_->forward(actor_->forward(y));
+  out.value = value_head_->forward(critic_->forward(y)).squeeze(-1);
+  out.hidden = hx;
+  return out;
+}
+
+int64_t ActorCriticImpl::ParameterCount() const {
+  int64_t n = 0;
+  for (const torch::Tensor& p : parameters()) n += p.numel();
+  return n;
+}
+
+torch::Tensor GaussianLogProb(const torch::Tensor& mean, const torch::Tensor& log_std,
+                              const torch::Tensor& action) {
+  const torch::Tensor z = (action - mean) * torch::exp(-log_std);
+  const double half_log_2pi = 0.5 * std::log(2.0 * M_PI);
+  return (-0.5 * z * z - log_std - half_log_2pi).sum(-1);
+}
+
+torch::Tensor GaussianEntropy(const torch::Tensor& log_std, int64_t batch) {
+  const double half_log_2pi_e = 0.5 * (1.0 + std::log(2.0 * M_PI));
+  return (log_std + half_log_2pi_e).sum().expand({batch});
+}
+
+}  // namespace crowdrl::policy

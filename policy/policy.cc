@@ -1,0 +1,40 @@
+#include "policy/policy.h"
+
+#include "common/config.h"
+#include "env/crowd_env.h"
+
+namespace crowdrl::policy {
+
+int SlotSizeFor(const v1::EnvConfig& env) {
+  return env::CrowdEnv::SlotSize(ToEnvParams(env));
+}
+
+absl::StatusOr<ActorCritic> MakeNetwork(const v1::RunConfig& config) {
+  absl::StatusOr<NetworkDims> dims = DimsFor(config.policy(), SlotSizeFor(config.env()));
+  if (!dims.ok()) return dims.status();
+  torch::manual_seed(config.seed());
+  return ActorCritic(*dims);
+}
+
+ActResult Act(ActorCritic& net, const torch::Tensor& obs, const torch::Tensor& hidden,
+              const torch::Tensor& starts, bool deterministic,
+              at::Generator* generator) {
+  torch::NoGradGuard no_grad;
+  const ActorCriticOutput out = net->Forward(obs, hidden, starts);
+  ActResult r;
+  if (deterministic) {
+    r.action = out.mean;
+  } else {
+    const torch::Tensor noise =
+        generator != nullptr
+            ? torch::randn(out.mean.sizes(), *generator, torch::kFloat32)
+            : torch::randn(out.mean.sizes(), torch::kFloat32);
+    r.action = out.mean + noise * torch::exp(net->log_std());
+  }
+  r.log_prob = GaussianLogProb(out.mean, net->log_std(), r.action);
+  r.value = out.value;
+  r.hidden = out.hidden;
+  return r;
+}
+
+}  // namespace crowdrl::policy

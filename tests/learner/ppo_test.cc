@@ -1,0 +1,116 @@
+// Tests for learner/ppo.h: GAE and the PPO loss against hand-computed values,
+// and one real update on collected data.
+#include "learner/ppo.h"
+
+#include <cmath>
+
+#include "common/config.h"
+#include "gtest/gtest.h"
+#include "learner/local_trainer.h"
+
+namespace crowdrl::learner {
+namespace {
+
+TEST(GaeTest, MatchesHandComputedValues) {
+  // One env, three steps, the episode ends at step 1 (a timeout counts too).
+  const torch::Tensor rewards = torch::tensor({{1.0f}, {2.0f}, {3.0f}});
+  const torch::Tensor values = torch::tensor({{0.5f}, {1.0f}, {1.5f}});
+  const torch::Tensor dones = torch::tensor({{0.0f}, {1.0f}, {0.0f}});
+  const torch::Tensor bootstrap = torch::tensor({2.0f});
+  const double g = 0.9, l = 0.8;
+  const Advantages a = ComputeGae(rewards, values, dones, bootstrap, g, l);
+  // t = 2: delta = 3 + 0.9 * 2 - 1.5 = 3.3
+  const double a2 = 3.3;
+  // t = 1: terminal, delta = 2 - 1 = 1, no bootstrap through the done
+  const double a1 = 1.0;
+  // t = 0: delta = 1 + 0.9 * 1 - 0.5 = 1.4; A = 1.4 + 0.9 * 0.8 * 1
+  const double a0 = 1.4 + g * l * a1;
+  EXPECT_NEAR(a.advantages[2][0].item<double>(), a2, 1e-6);
+  EXPECT_NEAR(a.advantages[1][0].item<double>(), a1, 1e-6);
+  EXPECT_NEAR(a.advantages[0][0].item<double>(), a0, 1e-6);
+  EXPECT_NEAR(a.returns[0][0].item<double>(), a0 + 0.5, 1e-6);
+  EXPECT_NEAR(a.returns[2][0].item<double>(), a2 + 1.5, 1e-6);
+}
+
+TEST(GaeTest, LambdaOneGivesDiscountedReturns) {
+  const torch::Tensor rewards = torch::tensor({{1.0f}, {1.0f}});
+  const torch::Tensor values = torch::zeros({2, 1});
+  const torch::Tensor dones = torch::zeros({2, 1});
+  const Advantages a = ComputeGae(rewards, values, dones, torch::tensor({4.0f}), 0.5, 1.0);
+  EXPECT_NEAR(a.returns[1][0].item<double>(), 1 + 0.5 * 4, 1e-6);
+  EXPECT_NEAR(a.returns[0][0].item<double>(), 1 + 0.5 * 1 + 0.25 * 4, 1e-6);
+}
+
+TEST(PpoLossTest, TermsMatchIndependentFormula) {
+  v1::PpoConfig c;
+  c.set_clip_param(0.2);
+  c.set_value_loss_coef(0.5);
+  c.set_entropy_coef(0.01);
+  c.set_max_ratio(10.0);
+  c.set_clip_value_loss(true);
+  const std::vector<float> logp = {0.0f, -0.5f, 0.3f, 4.0f};
+  const std::vector<float> old_logp = {0.1f, -0.4f, 0.0f, 0.0f};
+  const std::vector<float> adv = {1.0f, -2.0f, 0.5f, 1.0f};
+  const std::vector<float> v = {0.0f, 1.0f, 2.0f, 0.5f};
+  const std::vector<float> old_v = {0.1f, 0.5f, 2.5f, 0.5f};
+  const std::vector<float> ret = {1.0f, 0.0f, 2.0f, 0.4f};
+  const std::vector<float> ent = {1.2f, 1.2f, 1.2f, 1.2f};
+  const LossTerms l = ComputePpoLoss(torch::tensor(logp), torch::tensor(old_logp),
+                                     torch::tensor(adv), torch::tensor(v), torch::tensor(old_v),
+                                     torch::tensor(ret), torch::tensor(ent), c);
+  double policy = 0, value = 0, kl = 0, clipped = 0;
+  for (int i = 0; i < 4; ++i) {
+    const double raw = std::exp(logp[i] - old_logp[i]);
+    const double r = std::min(raw, 10.0);  // clamped before clipping
+    const double rc = std::max(0.8, std::min(1.2, r));
+    policy += -std::min(r * adv[i], rc * adv[i]);
+    const double vc = old_v[i] + std::max(-0.2, std::min(0.2, double(v[i] - old_v[i])));
+    value += 0.5 * std::max(std::pow(v[i] - ret[i], 2), std::pow(vc - ret[i], 2));
+    kl += (raw - 1) - std::log(raw);
+    clipped += std::fabs(raw - 1) > 0.2;
+  }
+  policy /= 4;
+  value /= 4;
+  EXPECT_NEAR(l.policy_loss.item<double>(), policy, 1e-5);
+  EXPECT_NEAR(l.value_loss.item<double>(), value, 1e-5);
+  EXPECT_NEAR(l.entropy.item<double>(), 1.2, 1e-6);
+  EXPECT_NEAR(l.total.item<double>(), 0.5 * value + policy - 0.01 * 1.2, 1e-5);
+  EXPECT_NEAR(l.approx_kl.item<double>(), kl / 4, 1e-4);
+  EXPECT_NEAR(l.clip_fraction.item<double>(), clipped / 4, 1e-6);
+}
+
+TEST(PpoLearnerTest, OneUpdateOnCollectedDataIsFiniteAndMovesTheWeights) {
+  auto config = LoadRunConfig("", {"ppo.num_envs=4", "ppo.num_steps=8", "ppo.epochs=2",
+                                   "ppo.minibatches=2", "ppo.lr=1e-3", "env.human_num=5"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  auto trainer = LocalTrainer::Create(*config);
+  ASSERT_TRUE(trainer.ok()) << trainer.status();
+  const torch::Tensor before = (*trainer)->ppo().net()->parameters()[0].clone();
+  const PpoStats s = (*trainer)->Iterate();
+  for (double x : {s.policy_loss, s.value_loss, s.entropy, s.approx_kl, s.clip_fraction,
+                   s.grad_norm, s.explained_variance}) {
+    EXPECT_TRUE(std::isfinite(x));
+  }
+  EXPECT_GE(s.clip_fraction, 0.0);
+  EXPECT_LE(s.clip_fraction, 1.0);
+  EXPECT_GT(s.grad_norm, 0.0);
+  EXPECT_DOUBLE_EQ(s.lr, 1e-3);
+  EXPECT_GT(s.samples_per_second, 0.0);
+  EXPECT_FALSE(torch::equal(before, (*trainer)->ppo().net()->parameters()[0]));
+  EXPECT_EQ((*trainer)->counters().env_steps, 32);
+  EXPECT_EQ((*trainer)->counters().updates, 1);
+}
+
+TEST(PpoLearnerTest, LinearLearningRateDecay) {
+  auto config = LoadRunConfig("", {"ppo.linear_lr_decay=true", "ppo.total_env_steps=1000",
+                                   "ppo.lr=0.001"});
+  ASSERT_TRUE(config.ok());
+  auto trainer = LocalTrainer::Create(*config);
+  ASSERT_TRUE(trainer.ok());
+  EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(0), 0.001);
+  EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(250), 0.00075);
+  EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(5000), 0.0);
+}
+
+}  // namespace
+}  // namespace crowdrl::learner
