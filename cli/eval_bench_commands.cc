@@ -116,6 +116,8 @@ absl::Status RunEval(const CommandContext& context) {
       learned.push_back(std::move(copy));
     }
     factory = [&learned, &nets_mu, &next_net]() -> std::unique_ptr<env::RobotPolicy> {
+      // Runs in the worker thread: OpenMP's thread count is per thread.
+      torch::set_num_threads(1);
       std::lock_guard<std::mutex> lock(nets_mu);
       const size_t i = next_net++ % learned.size();
       return std::make_unique<policy::LearnedRobotPolicy>(learned[i].net);

@@ -48,3 +48,7 @@ crowdrl_test(cli_test integration
   SOURCES cli/crowdrl_cli_test.cc
   LIBS absl::strings)
 add_dependencies(cli_test crowdrl)
+crowdrl_test(eval_checkpoint_test integration
+  SOURCES cli/eval_checkpoint_test.cc
+  LIBS crowdrl_learner crowdrl_common absl::strings)
+add_dependencies(eval_checkpoint_test crowdrl)

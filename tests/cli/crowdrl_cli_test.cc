@@ -152,7 +152,8 @@ TEST(CrowdrlCliTest, EveryCommandAndFlagIsDocumentedInCliMd) {
   for (const std::vector<std::string>& command :
        std::vector<std::vector<std::string>>{{"sim", "scenario"}, {"sim", "rollout"},
                                              {"sim", "orca"}, {"eval"},
-                                             {"bench", "env"}, {"config"}}) {
+                                             {"bench", "env"}, {"bench", "learner"},
+                                             {"config"}}) {
     std::string name = absl::StrJoin(command, " ");
     EXPECT_NE(doc.find("## `crowdrl " + name + "`"), std::string::npos) << name;
     std::vector<std::string> args = command;

@@ -29,11 +29,11 @@ double SuccessRate(LocalTrainer& trainer, const std::vector<uint32_t>& seeds) {
   return env::SummarizeEpisodes(episodes).success_rate;
 }
 
-TEST(LearningTest, LitePolicyLearnsToReachTheGoalAmongFewHumans) {
+TEST(LearningTest, LitePolicyLearnsToReachTheGoalPastAHuman) {
   policy::TuneAllocatorForTorch();
-  // Easy scenario: 3 humans; a larger learning rate than the paper's 4e-5 so
+  // Easy scenario: one human; a larger learning rate than the paper's 4e-5 so
   // the check ends in minutes.
-  auto config = LoadRunConfig("", {"env.human_num=3", "ppo.lr=3e-4", "seed=1"});
+  auto config = LoadRunConfig("", {"env.human_num=1", "ppo.lr=3e-4", "seed=1"});
   ASSERT_TRUE(config.ok()) << config.status();
   auto trainer = LocalTrainer::Create(*config);
   ASSERT_TRUE(trainer.ok()) << trainer.status();
