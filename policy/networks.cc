@@ -38,6 +38,7 @@ absl::StatusOr<NetworkDims> DimsFor(const v1::PolicyConfig& config, int slot_siz
     d.human_embed = 128;
     d.attn_size = config.kind() == "crowdnav" ? 512 : 0;
     d.attn_heads = config.kind() == "crowdnav" ? 8 : 0;
+    d.pre_qkv = config.kind() == "crowdnav";
     d.human_feature = 256;
     d.rh_key = 64;
     d.node_embed = 64;
@@ -77,9 +78,11 @@ ActorCriticImpl::ActorCriticImpl(const NetworkDims& d) : dims_(d) {
         "human_embed",
         nn::Sequential(nn::Linear(d.slot_size, d.human_embed), nn::ReLU(),
                        nn::Linear(d.human_embed, d.attn_size), nn::ReLU()));
-    q_ = register_module("q", nn::Linear(d.attn_size, d.attn_size));
-    k_ = register_module("k", nn::Linear(d.attn_size, d.attn_size));
-    v_ = register_module("v", nn::Linear(d.attn_size, d.attn_size));
+    if (d.pre_qkv) {
+      q_ = register_module("q", nn::Linear(d.attn_size, d.attn_size));
+      k_ = register_module("k", nn::Linear(d.attn_size, d.attn_size));
+      v_ = register_module("v", nn::Linear(d.attn_size, d.attn_size));
+    }
     // The parameters of torch.nn.MultiheadAttention(A, heads), with its
     // initialisation (Xavier-uniform input projection, zero biases).
     in_proj_weight_ = register_parameter("in_proj_weight",
@@ -135,7 +138,8 @@ torch::Tensor ActorCriticImpl::EncodeHumans(const torch::Tensor& humans,
   // cross-head blocks masked out: LibTorch's CPU bmm dispatches once per
   // matrix, so `heads` times fewer (slightly larger) matrices are faster.
   auto project = [&](torch::nn::Linear& pre, int i) {
-    return torch::nn::functional::linear(pre->forward(e), w[i], bias[i])
+    const torch::Tensor input = dims_.pre_qkv ? pre->forward(e) : e;
+    return torch::nn::functional::linear(input, w[i], bias[i])
         .view({b, h, heads, d})
         .transpose(1, 2)
         .reshape({b, heads * h, d});  // row = head * H + slot
@@ -188,25 +192,45 @@ ActorCriticOutput ActorCriticImpl::Forward(const torch::Tensor& obs,
     attended = (weights.unsqueeze(-1) * humans).sum(1);
   }
 
-  const torch::Tensor x =
-      torch::cat({torch::relu(robot_node_->forward(robot)),
-                  torch::relu(attn_node_->forward(attended))},
-                 1)
-          .view({steps, batch, -1});
-  const torch::Tensor keep = (1.0f - starts).view({steps, batch, 1});
-  torch::Tensor hx = hidden;
-  std::vector<torch::Tensor> outputs;
-  outputs.reserve(steps);
-  for (int64_t t = 0; t < steps; ++t) {
-    hx = gru_->forward(x[t], hx * keep[t]);
-    outputs.push_back(hx);
-  }
-  const torch::Tensor y = gru_out_->forward(torch::stack(outputs).view({steps * batch, -1}));
+  const torch::Tensor x = torch::cat({torch::relu(robot_node_->forward(robot)),
+                                      torch::relu(attn_node_->forward(attended))},
+                                     1);
+  const torch::Tensor seq = RunGru(gru_, x.view({steps, batch, -1}), hidden,
+                                  starts.view({steps, batch}));  // [T, B, G]
+  const torch::Tensor y = gru_out_->forward(seq.view({steps * batch, -1}));
   ActorCriticOutput out;
   out.mean = mean_head_->forward(actor_->forward(y));
   out.value = value_head_->forward(critic_->forward(y)).squeeze(-1);
-  out.hidden = hx;
+  out.hidden = seq[steps - 1];
   return out;
+}
+
+torch::Tensor RunGru(torch::nn::GRUCell& cell, const torch::Tensor& x,
+                     const torch::Tensor& h0, const torch::Tensor& starts) {
+  const int64_t steps = x.size(0), batch = x.size(1);
+  const int64_t g = cell->options.hidden_size();
+  // The input projection of all steps in one product; only the recurrent
+  // part runs step by step.
+  const torch::Tensor gi = torch::nn::functional::linear(x.reshape({steps * batch, -1}),
+                                                         cell->weight_ih, cell->bias_ih)
+                               .view({steps, batch, 3 * g});
+  const torch::Tensor keep = (1.0f - starts).unsqueeze(-1);  // [T, B, 1]
+  torch::Tensor hx = h0;
+  std::vector<torch::Tensor> outputs;
+  outputs.reserve(steps);
+  for (int64_t t = 0; t < steps; ++t) {
+    const torch::Tensor h = hx * keep[t];
+    const torch::Tensor gh = torch::nn::functional::linear(h, cell->weight_hh, cell->bias_hh);
+    // chunk (not slice): its backward assembles the gradient in one cat.
+    const std::vector<torch::Tensor> i_rzn = gi[t].chunk(3, 1);
+    const std::vector<torch::Tensor> h_rzn = gh.chunk(3, 1);
+    const torch::Tensor r = torch::sigmoid(i_rzn[0] + h_rzn[0]);
+    const torch::Tensor z = torch::sigmoid(i_rzn[1] + h_rzn[1]);
+    const torch::Tensor n = torch::tanh(i_rzn[2] + r * h_rzn[2]);
+    hx = n + z * (h - n);  // (1 - z) n + z h
+    outputs.push_back(hx);
+  }
+  return torch::stack(outputs);
 }
 
 int64_t ActorCriticImpl::ParameterCount() const {

@@ -5,8 +5,10 @@
 //                                  ├── human slots [H, S] ─┐
 //                                  └── mask [H]            │
 //   robot ─ Linear(9, R) ─ ReLU ─ r                        │
-//   humans ─ Linear(S, E) ─ ReLU ─ Linear(E, A) ─ ReLU ─ q/k/v Linear(A, A)
+//   humans ─ Linear(S, E) ─ ReLU ─ Linear(E, A) ─ ReLU ─ [q/k/v Linear(A, A)]
 //          ─ MultiheadAttention(A, heads, key mask) ─ Linear(A, F) ─ ReLU ─ h_i
+//          ([...]: crowdnav only; lite goes straight to the attention's own
+//          input projection, the same function class with fewer products)
 //          (dsrnn: no self-attention; Linear(S, E) ─ ReLU ─ Linear(E, F) ─ ReLU)
 //   robot-human attention: score_i = <Linear(R, K) r, Linear(F, K) h_i> · H/√K,
 //          masked softmax over visible humans, a = Σ_i w_i h_i           (F)
@@ -42,6 +44,9 @@ struct NetworkDims {
   int human_embed = 64;   // E
   int attn_size = 64;     // A (0: no human-human self-attention)
   int attn_heads = 4;
+  // CrowdNav++ applies q/k/v linears before MultiheadAttention's own input
+  // projection (two linear maps in a row); lite drops the redundant first.
+  bool pre_qkv = false;
   int human_feature = 64;  // F
   int rh_key = 32;         // K
   int node_embed = 64;     // N
@@ -103,6 +108,12 @@ class ActorCriticImpl : public torch::nn::Module {
   torch::Tensor log_std_;
 };
 TORCH_MODULE(ActorCritic);
+
+// A GRU cell over a sequence, PyTorch's equations and gate order (r, z, n):
+// x [T, B, I], h0 [B, G], starts [T, B] (1 zeroes the state before that
+// step). Returns the states after every step, [T, B, G].
+torch::Tensor RunGru(torch::nn::GRUCell& cell, const torch::Tensor& x, const torch::Tensor& h0,
+                     const torch::Tensor& starts);
 
 // Diagonal Gaussian helpers. log_prob and entropy are summed over the two
 // action dimensions.

@@ -35,7 +35,7 @@ TEST(NetworksTest, CrowdNavNetworkHasThePublishedSize) {
   EXPECT_EQ((*net)->ParameterCount(), 2502021);
   auto lite = MakeNetwork(Config({}));
   ASSERT_TRUE(lite.ok());
-  EXPECT_EQ((*lite)->ParameterCount(), 175557);
+  EXPECT_EQ((*lite)->ParameterCount(), 163077);
   auto dsrnn = MakeNetwork(Config({"policy.kind=dsrnn", "env.predictor=none"}));
   ASSERT_TRUE(dsrnn.ok());
   EXPECT_EQ((*dsrnn)->dims().attn_size, 0);
@@ -97,6 +97,21 @@ TEST(NetworksTest, GruStateResetsAtEpisodeStarts) {
   const auto b = (*net)->Forward(perturbed, zero, starts);
   EXPECT_FALSE(torch::equal(a.mean[1], b.mean[1]));
   EXPECT_TRUE(torch::equal(a.mean.slice(0, 2, 4), b.mean.slice(0, 2, 4)));
+}
+
+TEST(NetworksTest, RunGruMatchesTheLibTorchCell) {
+  torch::manual_seed(3);
+  torch::nn::GRUCell cell(5, 7);
+  const torch::Tensor x = torch::randn({4, 3, 5});
+  const torch::Tensor h0 = torch::randn({3, 7});
+  torch::Tensor starts = torch::zeros({4, 3});
+  starts[2][1] = 1.0f;
+  const torch::Tensor ours = RunGru(cell, x, h0, starts);
+  torch::Tensor h = h0;
+  for (int t = 0; t < 4; ++t) {
+    h = cell->forward(x[t], h * (1.0f - starts[t]).unsqueeze(-1));
+    EXPECT_TRUE(torch::allclose(ours[t], h, 1e-5, 1e-6)) << "step " << t;
+  }
 }
 
 TEST(NetworksTest, WorksWithAnyNumberOfHumanSlots) {
