@@ -186,9 +186,8 @@ Eigen::Vector2d CrowdEnv::HumanOrcaVelocity(int j,
   return {static_cast<double>(v.x), static_cast<double>(v.y)};
 }
 
-void CrowdEnv::RollOutTruth(std::vector<Eigen::Vector2d>* future) {
+void CrowdEnv::SnapshotCrowd() {
   const int n = static_cast<int>(humans_.size());
-  const int steps = params_.predict_steps;
   roll_pos_.resize(n);
   roll_vel_.resize(n);
   roll_next_.resize(n);
@@ -197,10 +196,20 @@ void CrowdEnv::RollOutTruth(std::vector<Eigen::Vector2d>* future) {
     roll_vel_[i] = humans_[i].velocity;
     EnsureSolver(i);
   }
+}
+
+void CrowdEnv::ComputeOrcaVelocities() {
+  for (int j = 0; j < static_cast<int>(humans_.size()); ++j) {
+    roll_next_[j] = HumanOrcaVelocity(j, roll_pos_.data(), roll_vel_.data());
+  }
+}
+
+void CrowdEnv::RollOutTruth(std::vector<Eigen::Vector2d>* future) {
+  const int n = static_cast<int>(humans_.size());
+  const int steps = params_.predict_steps;
+  SnapshotCrowd();
   for (int k = 0; k < steps; ++k) {
-    for (int j = 0; j < n; ++j) {
-      roll_next_[j] = HumanOrcaVelocity(j, roll_pos_.data(), roll_vel_.data());
-    }
+    ComputeOrcaVelocities();
     for (int j = 0; j < n; ++j) {
       roll_vel_[j] = roll_next_[j];
       roll_pos_[j] += roll_next_[j] * params_.time_step;
@@ -352,17 +361,8 @@ StepResult CrowdEnv::Step(const Eigen::Vector2d& raw_action) {
   }
 
   // 2. ORCA for every human on the pre-move snapshot.
-  roll_pos_.resize(n);
-  roll_vel_.resize(n);
-  roll_next_.resize(n);
-  for (int i = 0; i < n; ++i) {
-    roll_pos_[i] = humans_[i].position;
-    roll_vel_[i] = humans_[i].velocity;
-    EnsureSolver(i);
-  }
-  for (int j = 0; j < n; ++j) {
-    roll_next_[j] = HumanOrcaVelocity(j, roll_pos_.data(), roll_vel_.data());
-  }
+  SnapshotCrowd();
+  ComputeOrcaVelocities();
 
   // 3. Reward and outcome on the pre-move state.
   StepResult result;

@@ -136,6 +136,10 @@ class CrowdEnv {
   void EnsureSolver(int j);
   Eigen::Vector2d HumanOrcaVelocity(int j, const Eigen::Vector2d* positions,
                                     const Eigen::Vector2d* velocities);
+  // roll_pos_/roll_vel_ := the crowd now (building solvers at first use);
+  // roll_next_ := every human's ORCA velocity for that snapshot.
+  void SnapshotCrowd();
+  void ComputeOrcaVelocities();
   void RollOutTruth(std::vector<Eigen::Vector2d>* future);
   void BuildObservation(bool reset);
   // Earliest k with a position in `future` (visible humans) within
