@@ -71,7 +71,7 @@ absl::Status RunEval(const CommandContext& context) {
     extra.push_back(absl::StrCat("eval.threads=", absl::GetFlag(FLAGS_threads)));
   }
   v1::RunConfig config;
-  std::vector<learner::CheckpointContents> learned;
+  policy::ActorCritic learned_net{nullptr};  // set with --checkpoint
   if (checkpoint.empty()) {
     CROWDRL_ASSIGN_OR_RETURN(config, LoadConfig(context, extra));
   } else {
@@ -86,7 +86,7 @@ absl::Status RunEval(const CommandContext& context) {
           " numbers per human slot, but the checkpoint's network reads ",
           loaded.net->dims().slot_size));
     }
-    learned.push_back(std::move(loaded));
+    learned_net = loaded.net;
   }
   CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
   if (counts.empty()) counts.push_back(config.env().human_num());
@@ -100,27 +100,17 @@ absl::Status RunEval(const CommandContext& context) {
   const std::string policy_name =
       checkpoint.empty() ? ev.robot_policy() : absl::StrCat("checkpoint:", checkpoint);
   env::RobotPolicyFactory factory;
-  std::mutex nets_mu;
-  size_t next_net = 0;  // each RunEpisodes worker takes its own network
   if (checkpoint.empty()) {
     factory = [&policy_name]() {
       return std::move(env::MakeRobotPolicy(policy_name)).value();
     };
   } else {
-    // One network per worker thread, loaded up front; intra-op parallelism
-    // off so that results do not depend on the thread count.
-    torch::set_num_threads(1);
-    for (int t = 1; t < threads; ++t) {
-      CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents copy,
-                               learner::LoadCheckpoint(checkpoint));
-      learned.push_back(std::move(copy));
-    }
-    factory = [&learned, &nets_mu, &next_net]() -> std::unique_ptr<env::RobotPolicy> {
-      // Runs in the worker thread: OpenMP's thread count is per thread.
+    // All workers share the network: LearnedRobotPolicy serialises inference
+    // (docs/policy.md, "Threads"). Runs in each worker thread, where OpenMP's
+    // thread count is set per thread.
+    factory = [net = learned_net]() -> std::unique_ptr<env::RobotPolicy> {
       torch::set_num_threads(1);
-      std::lock_guard<std::mutex> lock(nets_mu);
-      const size_t i = next_net++ % learned.size();
-      return std::make_unique<policy::LearnedRobotPolicy>(learned[i].net);
+      return std::make_unique<policy::LearnedRobotPolicy>(net);
     };
   }
 
@@ -143,7 +133,6 @@ absl::Status RunEval(const CommandContext& context) {
       }
     };
     const Clock::time_point start = Clock::now();
-    next_net = 0;
     const std::vector<env::EpisodeSummary> episodes =
         env::RunEpisodes(ToEnvParams(cell.env()), ToRewardParams(cell.reward()),
                          seeds, factory, options);
