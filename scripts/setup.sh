@@ -46,9 +46,11 @@ if [ -e "$serial" ] && update-alternatives --query libblas.so.3-x86_64-linux-gnu
 fi
 
 BUILD_DIR=${BUILD_DIR:-build}
-werror=OFF
-if [ "${CI:-}" = "true" ]; then werror=ON; fi
+# CI builds with -Werror. Elsewhere the cached choice is kept: flipping a flag
+# that every target sees would rebuild all LibTorch translation units.
+extra=()
+if [ "${CI:-}" = "true" ]; then extra+=(-DCROWDRL_WERROR=ON); fi
 cmake -S . -B "$BUILD_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCROWDRL_WERROR="$werror" -DCROWDRL_BUILD_TESTS=ON -DCROWDRL_BUILD_BENCH=ON >/dev/null
+  -DCROWDRL_BUILD_TESTS=ON -DCROWDRL_BUILD_BENCH=ON "${extra[@]}" >/dev/null
 echo "setup: building in $BUILD_DIR"
 cmake --build "$BUILD_DIR"
