@@ -169,6 +169,25 @@ TEST(CrowdrlCliTest, EveryCommandAndFlagIsDocumentedInCliMd) {
   }
 }
 
+TEST(CrowdrlCliTest, DescribePolicyPrintsSizesAndParameterCount) {
+  const CommandResult crowdnav =
+      RunCrowdrl({"config", "--describe_policy", "--set", "policy.kind=crowdnav"});
+  ASSERT_EQ(crowdnav.exit_code, 0) << crowdnav.err;
+  EXPECT_NE(crowdnav.out.find("parameters: 2502021"), std::string::npos) << crowdnav.out;
+  EXPECT_NE(crowdnav.out.find("512, 8 heads"), std::string::npos) << crowdnav.out;
+  EXPECT_EQ(RunCrowdrl({"config", "--describe_policy", "--set", "policy.kind=big"}).exit_code,
+            2);
+}
+
+TEST(CrowdrlCliTest, BenchLearnerPrintsOneRowPerPolicy) {
+  const CommandResult r = RunCrowdrl(
+      {"bench", "learner", "--policies=lite", "--seconds=0.2", "--set", "ppo.num_envs=4",
+       "--set", "ppo.num_steps=5", "--set", "env.human_num=5"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| lite | 163077 | 4 x 5 |"), std::string::npos) << r.out;
+  EXPECT_EQ(RunCrowdrl({"bench", "learner", "--seconds=0"}).exit_code, 2);
+}
+
 TEST(CrowdrlCliTest, ConfigPrintsEffectiveConfig) {
   const CommandResult r = RunCrowdrl({"config", "--set", "env.human_num=17"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
