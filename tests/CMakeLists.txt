@@ -33,7 +33,7 @@ crowdrl_test(env_test unit
           env/env_batch_test.cc env/evaluate_test.cc
   LIBS crowdrl_env crowdrl_common)
 crowdrl_test(common_test unit
-  SOURCES common/config_test.cc common/csv_test.cc
+  SOURCES common/config_test.cc common/csv_test.cc common/learner_proto_test.cc
   LIBS crowdrl_common)
 crowdrl_test(configs_conformance_test unit
   SOURCES configs_conformance_test.cc
