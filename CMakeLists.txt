@@ -41,6 +41,7 @@ add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(env)
 add_subdirectory(policy)
+add_subdirectory(actor)
 add_subdirectory(learner)
 add_subdirectory(cli)
 

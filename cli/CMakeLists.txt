@@ -4,10 +4,11 @@ add_executable(crowdrl
   eval_bench_commands.cc
   flags.cc
   output.cc
-  sim_commands.cc)
+  sim_commands.cc
+  train_commands.cc)
 target_include_directories(crowdrl PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl PRIVATE
-  crowdrl_common crowdrl_env crowdrl_policy crowdrl_learner
+  crowdrl_common crowdrl_env crowdrl_policy crowdrl_learner crowdrl_actor
   absl::flags absl::flags_parse absl::flags_usage absl::flags_reflection
   absl::str_format
   crowdrl_warnings)

@@ -31,6 +31,10 @@ absl::Status RunEval(const CommandContext& context);
 absl::Status RunBenchEnv(const CommandContext& context);
 absl::Status RunBenchLearner(const CommandContext& context);
 absl::Status RunConfigCommand(const CommandContext& context);
+absl::Status RunTrain(const CommandContext& context);
+absl::Status RunLearner(const CommandContext& context);
+absl::Status RunActor(const CommandContext& context);
+absl::Status RunBenchTrain(const CommandContext& context);
 
 }  // namespace crowdrl::cli
 

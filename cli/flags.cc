@@ -44,6 +44,29 @@ ABSL_FLAG(bool, describe_policy, false,
 ABSL_FLAG(std::vector<std::string>, policies, std::vector<std::string>({"lite", "crowdnav"}),
           "Comma list of policy kinds to benchmark (lite, crowdnav, dsrnn).");
 
+ABSL_FLAG(int32_t, actors, 2,
+          "Actor processes to launch on this machine; ppo.num_envs is split "
+          "evenly between them (distributed.envs_per_actor = num_envs / actors).");
+ABSL_FLAG(std::string, run_dir, "",
+          "Run directory (config, curves.csv, checkpoints/, logs/, results). "
+          "train: empty = runs/train-<UTC time>.");
+ABSL_FLAG(bool, resume, false,
+          "Continue the run in --run_dir from its newest checkpoint (counters, "
+          "weights, optimizer); starts fresh when it has none.");
+ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
+          "HOST:PORT the learner listens on (port 0 picks a free one); "
+          "0.0.0.0:PORT accepts other machines.");
+ABSL_FLAG(std::string, learner, "127.0.0.1:50051", "HOST:PORT of the learner.");
+ABSL_FLAG(int32_t, envs, 0,
+          "Envs this actor runs (K); 0 = the run's distributed.envs_per_actor.");
+ABSL_FLAG(int32_t, torch_threads, 0,
+          "LibTorch intra-op threads of the learner; 0 = LibTorch's default.");
+ABSL_FLAG(bool, skip_eval, false, "Skip the evaluation of the final checkpoint.");
+ABSL_FLAG(std::vector<std::string>, modes, std::vector<std::string>({"sync", "async"}),
+          "Comma list of distributed.mode values to benchmark.");
+ABSL_FLAG(int64_t, steps, 0,
+          "Env-step budget per measurement (ppo.total_env_steps); 0 = 48000.");
+
 namespace crowdrl::cli {
 
 absl::StatusOr<v1::RunConfig> LoadConfig(const CommandContext& context,

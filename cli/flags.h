@@ -23,4 +23,15 @@ ABSL_DECLARE_FLAG(std::string, checkpoint);
 ABSL_DECLARE_FLAG(bool, describe_policy);
 ABSL_DECLARE_FLAG(std::vector<std::string>, policies);
 
+ABSL_DECLARE_FLAG(int32_t, actors);
+ABSL_DECLARE_FLAG(std::string, run_dir);
+ABSL_DECLARE_FLAG(bool, resume);
+ABSL_DECLARE_FLAG(std::string, listen);
+ABSL_DECLARE_FLAG(std::string, learner);
+ABSL_DECLARE_FLAG(int32_t, envs);
+ABSL_DECLARE_FLAG(int32_t, torch_threads);
+ABSL_DECLARE_FLAG(bool, skip_eval);
+ABSL_DECLARE_FLAG(std::vector<std::string>, modes);
+ABSL_DECLARE_FLAG(int64_t, steps);
+
 #endif  // CROWDRL_CLI_FLAGS_H_

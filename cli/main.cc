@@ -1,5 +1,6 @@
 // The single `crowdrl` binary: subcommands wire env/ and common/ together.
-//   crowdrl sim scenario | sim rollout | sim orca | eval | bench env | config
+//   crowdrl train | learner | actor | sim scenario | sim rollout | sim orca |
+//           eval | bench env | bench learner | bench train | config
 // `crowdrl <command> --help` lists that command's flags; `--set
 // path.to.field=value` (repeatable) overrides any config field.
 #include <cstdio>
@@ -29,6 +30,21 @@ struct Command {
 
 const std::vector<Command>& Commands() {
   static const auto* commands = new std::vector<Command>{
+      {{"train"},
+       "Train on this machine: one learner and --actors actor processes on "
+       "loopback, then evaluate the final checkpoint.",
+       {"actors", "run_dir", "resume", "torch_threads", "skip_eval", "cases", "config"},
+       RunTrain},
+      {{"learner"},
+       "Run the learner alone (gRPC server, PPO, checkpoints) for actors on "
+       "other machines.",
+       {"listen", "run_dir", "resume", "torch_threads", "config"},
+       RunLearner},
+      {{"actor"},
+       "Run one actor: register with the learner, step K envs, stream chunks; "
+       "reconnects by itself.",
+       {"learner", "envs", "out"},
+       RunActor},
       {{"sim", "scenario"},
        "Print the initial state of one episode as JSON.",
        {"seed", "humans", "config"},
@@ -58,6 +74,11 @@ const std::vector<Command>& Commands() {
        "policy kind.",
        {"policies", "seconds", "config"},
        RunBenchLearner},
+      {{"bench", "train"},
+       "End-to-end env steps/s of a local run (learner + --actors actors) per "
+       "distributed mode.",
+       {"actors", "modes", "steps", "torch_threads", "out", "config"},
+       RunBenchTrain},
       {{"config"},
        "Print the effective config (default < --config < --set) as text "
        "format; --describe_policy prints the network instead.",

@@ -10,6 +10,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "common/status_macros.h"
+#include "env/seeds.h"
 #include "google/protobuf/descriptor.h"
 #include "google/protobuf/io/tokenizer.h"
 #include "google/protobuf/text_format.h"
@@ -285,6 +286,18 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.InRange("checkpoint.keep_last", c.checkpoint().keep_last(), 1, 1000);
   v.NonNegative("checkpoint.every_updates", c.checkpoint().every_updates());
   v.NonNegative("checkpoint.every_seconds", c.checkpoint().every_seconds());
+  const v1::DistributedConfig& d = c.distributed();
+  v.OneOf("distributed.mode", d.mode(), {"sync", "async"});
+  v.InRange("distributed.max_policy_lag", d.max_policy_lag(), 0, 1000);
+  v.InRange("distributed.envs_per_actor", d.envs_per_actor(), 1, env::kMaxEnvsPerActor);
+  v.InRange("distributed.queue_capacity", d.queue_capacity(), 1, 100000);
+  v.InRange("distributed.credits", d.credits(), 1, 1000);
+  v.InRange("distributed.max_message_bytes", static_cast<double>(d.max_message_bytes()),
+            1 << 20, 2147483647.0);
+  v.Positive("distributed.reconnect_initial_s", d.reconnect_initial_s());
+  v.Rule(d.reconnect_max_s() >= d.reconnect_initial_s(), "distributed.reconnect_max_s",
+         ">= distributed.reconnect_initial_s", d.reconnect_max_s());
+  v.Positive("distributed.rpc_timeout_s", d.rpc_timeout_s());
   return v.status();
 }
 

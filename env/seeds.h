@@ -29,6 +29,27 @@ inline uint32_t TrainingSeed(int env_index, int num_envs, int64_t episode,
   return static_cast<uint32_t>(kTrainSeedBase + offset % kSpan);
 }
 
+// Seeds of the distributed actors. A lease's seed stream s (0, 1, 2, ... in
+// the order the learner grants leases, never reused within a run) owns the
+// env-episode grid
+//   seed = 2425 + (run_seed * 1000003 + (episode * kSeedStreams + s) * kMaxEnvsPerActor + env)
+//          mod (2^32 - 2425),
+// so no two (stream, env, episode) share a seed while stream < kSeedStreams,
+// env < kMaxEnvsPerActor and episode < 2^32 / (kSeedStreams * kMaxEnvsPerActor)
+// = 65536 episodes per env; beyond that the sequence wraps (the learner warns
+// when it grants stream kSeedStreams). Never a validation or test seed.
+inline constexpr int kMaxEnvsPerActor = 64;
+inline constexpr uint32_t kSeedStreams = 1024;
+inline uint32_t ActorSeed(uint32_t run_seed, uint32_t stream, int env_index, int64_t episode) {
+  constexpr uint64_t kSpan = (uint64_t{1} << 32) - kTrainSeedBase;
+  const uint64_t cell =
+      (static_cast<uint64_t>(episode) * kSeedStreams + stream % kSeedStreams) *
+          kMaxEnvsPerActor +
+      static_cast<uint64_t>(env_index);
+  const uint64_t offset = static_cast<uint64_t>(run_seed) * 1000003ULL + cell;
+  return static_cast<uint32_t>(kTrainSeedBase + offset % kSpan);
+}
+
 // The seeds of an evaluation of `cases` episodes:
 //   "crowdrl":  1425 + k for k = 0..cases-1 (distinct cases);
 //   "crowdnav": CrowdNav++'s loop, which resets twice per episode: cases

@@ -1,8 +1,15 @@
-# PPO, rollouts, checkpoints and the in-process training loop. The gRPC
-# server joins here with the distributed actor-learner.
-add_library(crowdrl_learner checkpoint.cc local_trainer.cc ppo.cc)
+# The learner: PPO, rollouts, checkpoints, the in-process training loop, and
+# the distributed learner. crowdrl_learner_service (gRPC server, hub, chunk
+# validation) has no LibTorch, so it builds fast and fuzzes alone.
+add_library(crowdrl_learner_service chunk_validation.cc hub.cc server.cc)
+target_include_directories(crowdrl_learner_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(crowdrl_learner_service
+  PUBLIC crowdrl_common crowdrl_proto absl::status absl::statusor
+  PRIVATE absl::strings crowdrl_warnings)
+
+add_library(crowdrl_learner checkpoint.cc learner.cc local_trainer.cc ppo.cc)
 add_library(crowdrl::learner ALIAS crowdrl_learner)
 target_include_directories(crowdrl_learner PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_learner
-  PUBLIC crowdrl_policy crowdrl_env crowdrl_common torch
+  PUBLIC crowdrl_learner_service crowdrl_policy crowdrl_env crowdrl_common torch
   PRIVATE absl::str_format crowdrl_warnings)

@@ -12,66 +12,12 @@
 #include "absl/strings/str_format.h"
 #include "common/config.h"
 #include "policy/policy.h"
+#include "policy/weights.h"
 
 namespace crowdrl::learner {
 namespace {
 
 constexpr char kFormat[] = "crowdrl-checkpoint-v1";
-
-std::string Shape(const torch::Tensor& t) {
-  std::string s = "[";
-  for (int64_t i = 0; i < t.dim(); ++i) absl::StrAppend(&s, i ? ", " : "", t.size(i));
-  return s + "]";
-}
-
-// The weights travel as two parallel lists: parameter names and tensors.
-void WriteWeights(torch::serialize::OutputArchive& archive, policy::ActorCritic& net) {
-  c10::List<std::string> names;
-  c10::List<at::Tensor> tensors;
-  for (const auto& item : net->named_parameters()) {
-    names.push_back(item.key());
-    tensors.push_back(item.value().detach());
-  }
-  archive.write("param_names", c10::IValue(names));
-  archive.write("params", c10::IValue(tensors));
-}
-
-// Copies the stored parameters into `net`, checking names and shapes first.
-absl::Status LoadWeights(const std::string& path, torch::serialize::InputArchive& archive,
-                         policy::ActorCritic& net) {
-  c10::IValue names_value, tensors_value;
-  archive.read("param_names", names_value);
-  archive.read("params", tensors_value);
-  const c10::List<c10::IValue> names = names_value.toList();
-  const c10::List<at::Tensor> tensors = tensors_value.toTensorList();
-  std::map<std::string, at::Tensor> stored_by_name;
-  for (size_t i = 0; i < names.size() && i < tensors.size(); ++i) {
-    stored_by_name[names.get(i).toStringRef()] = tensors.get(i);
-  }
-  torch::NoGradGuard no_grad;
-  const auto params = net->named_parameters();
-  if (stored_by_name.size() != params.size()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "checkpoint ", path, " holds ", stored_by_name.size(), " parameters, the network has ",
-        params.size(), ": it was written by a different network architecture"));
-  }
-  for (const auto& item : params) {
-    const auto it = stored_by_name.find(item.key());
-    if (it == stored_by_name.end()) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "checkpoint ", path, " has no parameter ", item.key(),
-          ": it was written by a different network architecture"));
-    }
-    const at::Tensor& stored = it->second;
-    if (!stored.sizes().equals(item.value().sizes())) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "checkpoint ", path, ": parameter ", item.key(), " has shape ", Shape(stored),
-          ", expected ", Shape(item.value()), " (a different network architecture)"));
-    }
-    item.value().copy_(stored);
-  }
-  return absl::OkStatus();
-}
 
 }  // namespace
 
@@ -91,7 +37,7 @@ absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config
                                              counters.policy_version},
                                             torch::kInt64));
     if (generator != nullptr) archive.write("generator", generator->get_state());
-    WriteWeights(archive, net);
+    policy::WriteWeights(archive, net);
     if (optimizer != nullptr) {
       torch::serialize::OutputArchive opt;
       optimizer->save(opt);
@@ -151,7 +97,8 @@ absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
       }
       out.net = *net;
     }
-    const absl::Status weights = LoadWeights(path, archive, out.net);
+    const absl::Status weights =
+        policy::ReadWeights(absl::StrCat("checkpoint ", path), archive, out.net);
     if (!weights.ok()) return weights;
     if (optimizer != nullptr) {
       torch::serialize::InputArchive opt;

@@ -1,7 +1,9 @@
 // In-process synchronous PPO: an EnvBatch of ppo.num_envs envs, rollouts of
 // ppo.num_steps steps with the current policy, one PPO update per rollout.
-// This is the on-policy loop of the paper in one process; the distributed
-// learner runs the same PpoLearner on chunks that actors stream to it.
+// This is the on-policy loop of the paper in one process. It collects exactly
+// as one distributed actor holding seed stream 0 with ppo.num_envs envs
+// (the same RolloutCollector, episode seeds env::ActorSeed and sampling
+// seed), so sync mode with one such actor reproduces its updates.
 #ifndef CROWDRL_LEARNER_LOCAL_TRAINER_H_
 #define CROWDRL_LEARNER_LOCAL_TRAINER_H_
 
@@ -28,7 +30,7 @@ class LocalTrainer {
   PpoStats Iterate();
 
   // Episodes finished since the last call.
-  std::vector<env::EpisodeSummary> TakeFinished() { return envs_.TakeFinished(); }
+  std::vector<env::EpisodeSummary> TakeFinished();
   const TrainingCounters& counters() const { return counters_; }
   PpoLearner& ppo() { return ppo_; }
   const v1::RunConfig& config() const { return config_; }
@@ -40,8 +42,8 @@ class LocalTrainer {
   env::EnvBatch envs_;
   PpoLearner ppo_;
   TrainingCounters counters_;
-  torch::Tensor hidden_;  // [E, G]
-  torch::Tensor starts_;  // [E]
+  policy::RolloutCollector collector_;
+  std::vector<env::EpisodeSummary> finished_;
 };
 
 }  // namespace crowdrl::learner

@@ -15,26 +15,12 @@
 
 #include "crowdrl/v1/config.pb.h"
 #include "policy/networks.h"
+#include "policy/rollout.h"
 
 namespace crowdrl::learner {
 
-// T steps x E envs, time-major. The first step of every env sequence carries
-// the recurrent state it started from. bootstrap_value is V of the
-// observation after the last step, computed where the data was collected
-// (with the behaviour weights, as CrowdNav++ computes next_value).
-struct RolloutBatch {
-  torch::Tensor obs;        // [T, E, D]
-  torch::Tensor starts;     // [T, E]: 1 where an episode begins at that obs
-  torch::Tensor hidden0;    // [E, G]: GRU state before step 0
-  torch::Tensor actions;    // [T, E, 2]
-  torch::Tensor log_probs;  // [T, E]: behaviour log-probabilities
-  torch::Tensor values;     // [T, E]: behaviour value estimates
-  torch::Tensor rewards;    // [T, E]
-  torch::Tensor dones;      // [T, E]: 1 when the episode ended at this step
-  torch::Tensor bootstrap_value;  // [E]
-  int64_t steps() const { return actions.size(0); }
-  int64_t envs() const { return actions.size(1); }
-};
+// The rollout format PPO trains on (policy/rollout.h).
+using policy::RolloutBatch;
 
 struct Advantages {
   torch::Tensor advantages;  // [T, E]

@@ -1,0 +1,70 @@
+// The actor process: K envs stepped with local batched inference of the
+// latest weights, chunks of T steps streamed to the learner.
+//
+// A session is Register (the lease: slot, seed stream, run config, K) +
+// WatchPolicy (weights) + StreamTrajectories (chunks up, acks down). When any
+// of them breaks, the actor tears the session down, waits a capped
+// exponential backoff with jitter, registers again and carries on. Chunks the
+// learner has not acknowledged are kept and re-sent in the next session (at
+// most kMaxResends times); a chunk the learner refuses or that cannot be
+// delivered is counted as lost, never dropped silently.
+#ifndef CROWDRL_ACTOR_ACTOR_H_
+#define CROWDRL_ACTOR_ACTOR_H_
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "absl/status/status.h"
+
+namespace crowdrl::actor {
+
+inline constexpr int kMaxResends = 3;
+
+struct ActorOptions {
+  std::string learner_address;  // HOST:PORT
+  int num_envs = 0;             // K; 0 = the run config's distributed.envs_per_actor
+  std::string actor_id;         // empty: generated (host, pid, random)
+  std::string summary_path;     // JSON counters at exit (optional)
+  // Stop after this many seconds even if the run goes on (0 = never).
+  double max_seconds = 0.0;
+};
+
+struct ActorStats {
+  int64_t env_steps = 0;           // stepped by this process
+  int64_t episodes = 0;            // finished
+  int64_t chunks_sent = 0;         // first sends
+  int64_t chunks_resent = 0;       // re-sends after a reconnect
+  int64_t chunks_accepted = 0;     // acknowledged as used for training
+  int64_t accepted_env_steps = 0;  // env steps of those
+  int64_t chunks_duplicate = 0;    // re-sent, but the learner had it already
+  int64_t chunks_lost = 0;         // refused, or undeliverable
+  std::map<std::string, int64_t> lost_by_reason;
+  int64_t sessions = 0;            // successful registrations
+  int64_t reconnects = 0;          // sessions after the first
+  int64_t weight_updates = 0;      // versions loaded
+  int64_t last_version = -1;       // version of the weights in use
+  bool training_done = false;      // the learner said the run finished
+};
+
+class Actor {
+ public:
+  explicit Actor(ActorOptions options);
+  ~Actor();
+
+  // Runs until the learner finishes the run (OK), a stop signal (OK) or
+  // max_seconds (OK); an unusable lease is retried like a broken session.
+  // Errors only for bad options.
+  absl::Status Run();
+  ActorStats stats() const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace crowdrl::actor
+
+#endif  // CROWDRL_ACTOR_ACTOR_H_

@@ -1,0 +1,494 @@
+// crowdrl train / learner / actor / bench train: the distributed
+// actor-learner, run as one command on this machine or as separate parts.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/flags/flag.h"
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "actor/actor.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+#include "cli/output.h"
+#include "common/config.h"
+#include "common/files.h"
+#include "common/json_writer.h"
+#include "common/signals.h"
+#include "common/status_macros.h"
+#include "learner/checkpoint.h"
+#include "learner/learner.h"
+
+extern char** environ;
+
+namespace crowdrl::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string SelfExe() {
+  std::error_code ec;
+  const std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("crowdrl") : p.string();
+}
+
+std::string Thousands(int64_t v) {
+  std::string digits = absl::StrCat(v < 0 ? -v : v);
+  std::string out;
+  for (size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out.push_back(',');
+    out.push_back(digits[i]);
+  }
+  return v < 0 ? "-" + out : out;
+}
+
+std::string Duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  if (s < 120) return absl::StrFormat("%.0f s", s);
+  if (s < 7200) return absl::StrFormat("%.0f min", s / 60);
+  return absl::StrFormat("%.1f h", s / 3600);
+}
+
+// "12,480/96,000 env steps (13%) | 2,104 steps/s | update 26 (v26) | return
+// -4.21, SR 0.03 over 100 episodes | 2 actors | ETA 40 s"
+std::string ProgressLine(const learner::LearnerProgress& p) {
+  const double left = static_cast<double>(p.budget_env_steps - p.counters.env_steps);
+  return absl::StrFormat(
+      "%s/%s env steps (%.0f%%) | %s steps/s | update %d (v%d) | return %.2f, SR %.2f over "
+      "%d episodes | %d actors | ETA %s",
+      Thousands(p.counters.env_steps), Thousands(p.budget_env_steps),
+      100.0 * p.counters.env_steps / std::max<int64_t>(1, p.budget_env_steps),
+      Thousands(static_cast<int64_t>(p.env_steps_per_s)), p.counters.updates,
+      p.counters.policy_version, p.recent_return, p.recent_success, p.recent_episodes,
+      p.connected_actors, Duration(left / std::max(1e-9, p.env_steps_per_s)));
+}
+
+// Prints a progress line at most every `interval_s` (and for the first update).
+std::function<void(const learner::LearnerProgress&)> ProgressPrinter(const std::string& prefix,
+                                                                     double interval_s) {
+  auto last = std::make_shared<std::optional<Clock::time_point>>();
+  return [prefix, interval_s, last](const learner::LearnerProgress& p) {
+    if (last->has_value() && Since(**last) < interval_s) return;
+    *last = Clock::now();
+    std::fprintf(stderr, "%s: %s\n", prefix.c_str(), ProgressLine(p).c_str());
+  };
+}
+
+// The run config: on --resume with a checkpoint in run_dir, the checkpoint's
+// config with --set on top; else default < --config < --set < extra.
+absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
+                                           const std::string& run_dir,
+                                           const std::vector<std::string>& extra) {
+  if (absl::GetFlag(FLAGS_resume)) {
+    const std::optional<std::string> latest = learner::LatestCheckpoint(run_dir);
+    if (latest.has_value()) {
+      if (!absl::GetFlag(FLAGS_config).empty()) {
+        return absl::InvalidArgumentError(
+            "--resume continues with the checkpoint's config; change it with --set, not "
+            "--config");
+      }
+      CROWDRL_ASSIGN_OR_RETURN(const learner::CheckpointContents stored,
+                               learner::LoadCheckpoint(*latest));
+      std::vector<std::string> overrides = context.overrides;
+      overrides.insert(overrides.end(), extra.begin(), extra.end());
+      return OverrideRunConfig(stored.config, overrides);
+    }
+  }
+  return LoadConfig(context, extra);
+}
+
+// One supervised actor process of a local run.
+struct ActorProcess {
+  int index = 0;
+  pid_t pid = -1;
+  int starts = 0;
+  bool exited_ok = false;
+};
+
+class LocalLauncher {
+ public:
+  LocalLauncher(std::string run_dir, int port, int actors)
+      : run_dir_(std::move(run_dir)), port_(port), processes_(actors) {
+    for (int i = 0; i < actors; ++i) processes_[i].index = i;
+  }
+  ~LocalLauncher() { Stop(0.0); }
+
+  absl::Status Start() {
+    CROWDRL_RETURN_IF_ERROR(MakeDirectories(run_dir_ + "/logs"));
+    CROWDRL_RETURN_IF_ERROR(MakeDirectories(run_dir_ + "/actors"));
+    for (ActorProcess& p : processes_) CROWDRL_RETURN_IF_ERROR(Spawn(p));
+    supervisor_ = std::thread([this] { Supervise(); });
+    return absl::OkStatus();
+  }
+
+  // After the learner finished: actors exit on their own (training_done);
+  // after `grace_s` the rest get SIGTERM, then SIGKILL.
+  void Stop(double grace_s) {
+    finishing_ = true;
+    if (supervisor_.joinable()) supervisor_.join();
+    const Clock::time_point start = Clock::now();
+    bool termed = false;
+    while (true) {
+      bool alive = false;
+      for (ActorProcess& p : processes_) {
+        if (p.pid <= 0) continue;
+        int status = 0;
+        if (waitpid(p.pid, &status, WNOHANG) == p.pid) {
+          p.exited_ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+          p.pid = -1;
+        } else {
+          alive = true;
+        }
+      }
+      if (!alive) break;
+      if (!termed && Since(start) > grace_s) {
+        for (ActorProcess& p : processes_) {
+          if (p.pid > 0) kill(p.pid, SIGTERM);
+        }
+        termed = true;
+      }
+      if (Since(start) > grace_s + 10.0) {
+        for (ActorProcess& p : processes_) {
+          if (p.pid > 0) kill(p.pid, SIGKILL);
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+
+  int restarts() const { return restarts_.load(); }
+
+ private:
+  absl::Status Spawn(ActorProcess& p) {
+    const std::string exe = SelfExe();
+    const std::string log = absl::StrCat(run_dir_, "/logs/actor-", p.index, ".log");
+    std::vector<std::string> args = {
+        exe, "actor", absl::StrCat("--learner=127.0.0.1:", port_),
+        absl::StrCat("--out=", run_dir_, "/actors/actor-", p.index, "-", p.starts, ".json")};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND,
+                                     0644);
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    pid_t pid = -1;
+    const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    if (rc != 0) {
+      return absl::InternalError(absl::StrCat("cannot start ", exe, ": ", std::strerror(rc)));
+    }
+    p.pid = pid;
+    p.starts += 1;
+    return WriteFileAtomically(absl::StrCat(run_dir_, "/actors/actor-", p.index, ".pid"),
+                               absl::StrCat(pid, "\n"));
+  }
+
+  // Replaces actors that die while the run goes on.
+  void Supervise() {
+    constexpr int kMaxStarts = 20;
+    while (!finishing_) {
+      for (ActorProcess& p : processes_) {
+        if (p.pid <= 0) continue;
+        int status = 0;
+        if (waitpid(p.pid, &status, WNOHANG) != p.pid) continue;
+        const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+        p.pid = -1;
+        p.exited_ok = ok;
+        if (ok || finishing_) continue;
+        const std::string how = WIFSIGNALED(status)
+                                    ? absl::StrCat("was killed by signal ", WTERMSIG(status))
+                                    : absl::StrCat("exited with code ", WEXITSTATUS(status));
+        if (p.starts >= kMaxStarts) {
+          std::fprintf(stderr, "crowdrl train: actor %d %s; %d starts, not restarting\n",
+                       p.index, how.c_str(), p.starts);
+          continue;
+        }
+        std::fprintf(stderr, "crowdrl train: actor %d %s; starting a replacement\n", p.index,
+                     how.c_str());
+        restarts_ += 1;
+        const absl::Status spawned = Spawn(p);
+        if (!spawned.ok()) {
+          std::fprintf(stderr, "crowdrl train: %s\n", std::string(spawned.message()).c_str());
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+
+  std::string run_dir_;
+  int port_;
+  std::vector<ActorProcess> processes_;
+  std::thread supervisor_;
+  std::atomic<bool> finishing_{false};
+  std::atomic<int> restarts_{0};
+};
+
+struct LocalRunResult {
+  learner::LearnerProgress final;
+  std::string last_checkpoint;
+  int actor_restarts = 0;
+  // Steady state: between the first and the last update.
+  double steady_env_steps_per_s = 0.0;
+};
+
+// distributed.envs_per_actor = ppo.num_envs / actors, checked.
+absl::StatusOr<std::string> SplitEnvs(const v1::RunConfig& config, int actors) {
+  if (actors < 1 || actors > 256) {
+    return absl::InvalidArgumentError(absl::StrCat("--actors must be in [1, 256], got ", actors));
+  }
+  const int envs = config.ppo().num_envs();
+  if (envs % actors != 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "ppo.num_envs (", envs, ") must be a multiple of --actors (", actors,
+        ") so that every actor runs the same number of envs"));
+  }
+  return absl::StrCat("distributed.envs_per_actor=", envs / actors);
+}
+
+absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config, const std::string& run_dir,
+                                        int actors, bool resume, const std::string& prefix,
+                                        double progress_interval_s) {
+  learner::LearnerOptions options;
+  options.run_dir = run_dir;
+  options.listen = "127.0.0.1:0";
+  options.resume = resume;
+  options.torch_threads = absl::GetFlag(FLAGS_torch_threads);
+  auto printer = ProgressPrinter(prefix, progress_interval_s);
+  auto first = std::make_shared<std::optional<learner::LearnerProgress>>();
+  auto last = std::make_shared<learner::LearnerProgress>();
+  options.on_update = [printer, first, last](const learner::LearnerProgress& p) {
+    if (!first->has_value()) *first = p;
+    *last = p;
+    printer(p);
+  };
+  CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::Learner> learner,
+                           learner::Learner::Create(config, options));
+  std::fprintf(stderr, "%s: learner on 127.0.0.1:%d, %d actors x %d envs, %s mode, run dir %s\n",
+               prefix.c_str(), learner->port(), actors,
+               config.distributed().envs_per_actor(), config.distributed().mode().c_str(),
+               run_dir.c_str());
+  LocalLauncher launcher(run_dir, learner->port(), actors);
+  CROWDRL_RETURN_IF_ERROR(launcher.Start());
+  const absl::Status run = learner->Run();
+  launcher.Stop(/*grace_s=*/15.0);
+  CROWDRL_RETURN_IF_ERROR(run);
+  LocalRunResult result;
+  result.final = *last;
+  result.last_checkpoint = learner->last_checkpoint();
+  result.actor_restarts = launcher.restarts();
+  if (first->has_value() && last->counters.updates > (*first)->counters.updates) {
+    result.steady_env_steps_per_s =
+        (last->counters.env_steps - (*first)->counters.env_steps) /
+        std::max(1e-9, last->wall_s - (*first)->wall_s);
+  }
+  printer(*last);  // may be rate-limited; the summary below is not
+  std::fprintf(stderr, "%s: finished: %s\n", prefix.c_str(), ProgressLine(*last).c_str());
+  return result;
+}
+
+std::string DefaultRunDir() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof(buf), "runs/train-%Y%m%d-%H%M%S", &tm);
+  return buf;
+}
+
+// Runs `crowdrl eval` on the checkpoint in a child process (its table goes to
+// our standard output).
+absl::Status EvaluateCheckpoint(const std::string& checkpoint, const std::string& out) {
+  const std::string exe = SelfExe();
+  std::vector<std::string> args = {exe, "eval", "--checkpoint=" + checkpoint, "--out=" + out};
+  if (absl::GetFlag(FLAGS_cases) > 0) {
+    args.push_back(absl::StrCat("--cases=", absl::GetFlag(FLAGS_cases)));
+  }
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) return absl::InternalError(absl::StrCat("cannot start eval: ", std::strerror(rc)));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    return absl::InternalError(absl::StrCat("evaluating ", checkpoint, " failed"));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status RunTrain(const CommandContext& context) {
+  InstallStopSignalHandlers();
+  std::string run_dir = absl::GetFlag(FLAGS_run_dir);
+  if (run_dir.empty()) {
+    if (absl::GetFlag(FLAGS_resume)) {
+      return absl::InvalidArgumentError("--resume needs the --run_dir to continue");
+    }
+    run_dir = DefaultRunDir();
+  }
+  const int actors = absl::GetFlag(FLAGS_actors);
+  CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig config, RunConfigFor(context, run_dir, {}));
+  CROWDRL_ASSIGN_OR_RETURN(const std::string split, SplitEnvs(config, actors));
+  CROWDRL_ASSIGN_OR_RETURN(config, OverrideRunConfig(config, {split}));
+  const Clock::time_point start = Clock::now();
+  CROWDRL_ASSIGN_OR_RETURN(const LocalRunResult result,
+                           RunLocal(config, run_dir, actors, absl::GetFlag(FLAGS_resume),
+                                    "crowdrl train", 2.0));
+  const double train_s = Since(start);
+  if (StopRequested()) {
+    std::fprintf(stderr, "crowdrl train: stopped; continue with --resume --run_dir=%s\n",
+                 run_dir.c_str());
+    return absl::OkStatus();
+  }
+  if (!absl::GetFlag(FLAGS_skip_eval) && !result.last_checkpoint.empty()) {
+    std::fprintf(stderr, "crowdrl train: evaluating %s on the test cases\n",
+                 result.last_checkpoint.c_str());
+    CROWDRL_RETURN_IF_ERROR(EvaluateCheckpoint(result.last_checkpoint, run_dir + "/eval.json"));
+  }
+  std::fprintf(stderr,
+               "crowdrl train: done in %s (training %s, %d actor restarts). Run directory %s: "
+               "config.textproto, curves.csv, checkpoints/, logs/, summary.json%s\n",
+               Duration(Since(start)).c_str(), Duration(train_s).c_str(),
+               result.actor_restarts, run_dir.c_str(),
+               absl::GetFlag(FLAGS_skip_eval) ? "" : ", eval.json");
+  return absl::OkStatus();
+}
+
+absl::Status RunLearner(const CommandContext& context) {
+  InstallStopSignalHandlers();
+  const std::string run_dir = absl::GetFlag(FLAGS_run_dir);
+  if (run_dir.empty()) return absl::InvalidArgumentError("--run_dir is required");
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, RunConfigFor(context, run_dir, {}));
+  learner::LearnerOptions options;
+  options.run_dir = run_dir;
+  options.listen = absl::GetFlag(FLAGS_listen);
+  options.resume = absl::GetFlag(FLAGS_resume);
+  options.torch_threads = absl::GetFlag(FLAGS_torch_threads);
+  options.on_update = ProgressPrinter("crowdrl learner", 5.0);
+  CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::Learner> learner,
+                           learner::Learner::Create(config, options));
+  const std::string host = options.listen.substr(0, options.listen.rfind(':'));
+  const std::string address = absl::StrCat(host, ":", learner->port());
+  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/learner.address", address + "\n"));
+  std::fprintf(stderr,
+               "crowdrl learner: listening on %s (%s mode, %d envs x %d steps per update, "
+               "budget %s env steps)\n",
+               address.c_str(), config.distributed().mode().c_str(), config.ppo().num_envs(),
+               config.ppo().num_steps(), Thousands(config.ppo().total_env_steps()).c_str());
+  CROWDRL_RETURN_IF_ERROR(learner->Run());
+  std::fprintf(stderr, "crowdrl learner: %s\n", ProgressLine(learner->progress()).c_str());
+  return absl::OkStatus();
+}
+
+absl::Status RunActor(const CommandContext& context) {
+  if (!context.overrides.empty() || !absl::GetFlag(FLAGS_config).empty()) {
+    return absl::InvalidArgumentError(
+        "an actor takes its config from the learner; pass --config / --set to the learner");
+  }
+  actor::ActorOptions options;
+  options.learner_address = absl::GetFlag(FLAGS_learner);
+  options.num_envs = absl::GetFlag(FLAGS_envs);
+  options.summary_path = absl::GetFlag(FLAGS_out);
+  if (options.num_envs < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--envs must be >= 0, got ", options.num_envs));
+  }
+  actor::Actor actor(options);
+  return actor.Run();
+}
+
+absl::Status RunBenchTrain(const CommandContext& context) {
+  InstallStopSignalHandlers();
+  const int actors = absl::GetFlag(FLAGS_actors);
+  const int64_t steps = absl::GetFlag(FLAGS_steps) > 0 ? absl::GetFlag(FLAGS_steps) : 48000;
+  const std::string base =
+      absl::StrCat(std::filesystem::temp_directory_path().string(), "/crowdrl-bench-train-",
+                   getpid());
+  struct Row {
+    std::string mode;
+    LocalRunResult result;
+    double wall_s;
+    int envs;
+  };
+  std::vector<Row> rows;
+  for (const std::string& mode : absl::GetFlag(FLAGS_modes)) {
+    CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig config,
+                             LoadConfig(context, {absl::StrCat("distributed.mode=", mode),
+                                                  absl::StrCat("ppo.total_env_steps=", steps),
+                                                  "checkpoint.every_updates=0",
+                                                  "checkpoint.every_seconds=0"}));
+    CROWDRL_ASSIGN_OR_RETURN(const std::string split, SplitEnvs(config, actors));
+    CROWDRL_ASSIGN_OR_RETURN(config, OverrideRunConfig(config, {split}));
+    const std::string run_dir = absl::StrCat(base, "/", mode);
+    std::error_code ec;
+    std::filesystem::remove_all(run_dir, ec);
+    const Clock::time_point start = Clock::now();
+    CROWDRL_ASSIGN_OR_RETURN(LocalRunResult result,
+                             RunLocal(config, run_dir, actors, false,
+                                      absl::StrCat("crowdrl bench train (", mode, ")"), 5.0));
+    rows.push_back(Row{mode, result, Since(start), config.distributed().envs_per_actor()});
+    if (StopRequested()) break;
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(base, ec);
+  std::string table =
+      "| mode | actors | envs/actor | env steps | updates | wall (s) | env steps/s (whole run) | "
+      "env steps/s (steady) | dropped chunks |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row& r : rows) {
+    int64_t dropped = 0;
+    for (const auto& [reason, count] : r.result.final.dropped_by_reason) dropped += count;
+    absl::StrAppendFormat(&table, "| %s | %d | %d | %d | %d | %.1f | %.0f | %.0f | %d |\n", r.mode,
+                          actors, r.envs, r.result.final.counters.env_steps,
+                          r.result.final.counters.updates, r.wall_s,
+                          r.result.final.counters.env_steps / std::max(1e-9, r.wall_s),
+                          r.result.steady_env_steps_per_s, dropped);
+  }
+  std::fputs(table.c_str(), stdout);
+  const std::string out = absl::GetFlag(FLAGS_out);
+  if (out.empty()) return absl::OkStatus();
+  JsonWriter json;
+  json.BeginObject().Field("actors", actors).Key("results").BeginArray();
+  for (const Row& r : rows) {
+    json.BeginObject()
+        .Field("mode", r.mode)
+        .Field("envs_per_actor", r.envs)
+        .Key("env_steps").Int(r.result.final.counters.env_steps)
+        .Key("updates").Int(r.result.final.counters.updates)
+        .Field("wall_time_s", r.wall_s)
+        .Field("env_steps_per_s", r.result.final.counters.env_steps / std::max(1e-9, r.wall_s))
+        .Field("steady_env_steps_per_s", r.result.steady_env_steps_per_s)
+        .EndObject();
+  }
+  json.EndArray().EndObject();
+  return WriteText(out, json.str() + "\n");
+}
+
+}  // namespace crowdrl::cli

@@ -1,0 +1,22 @@
+// Constants of the actor-learner protocol that both sides need
+// (proto/crowdrl/v1/learner.proto).
+#ifndef CROWDRL_COMMON_PROTOCOL_H_
+#define CROWDRL_COMMON_PROTOCOL_H_
+
+#include <cstddef>
+
+namespace crowdrl {
+
+// Metadata key naming the lease a StreamTrajectories call belongs to.
+inline constexpr char kLeaseMetadataKey[] = "crowdrl-lease-id";
+// Weights are streamed in parts of at most this many bytes.
+inline constexpr size_t kWeightsPartBytes = 1 << 20;
+// Client keepalive: a ping after this much idle time, and the connection is
+// dropped when no answer comes within the timeout (a stopped learner is
+// noticed). The server accepts pings this often.
+inline constexpr int kKeepaliveTimeMs = 10000;
+inline constexpr int kKeepaliveTimeoutMs = 5000;
+
+}  // namespace crowdrl
+
+#endif  // CROWDRL_COMMON_PROTOCOL_H_

@@ -1,0 +1,205 @@
+#include "learner/hub.h"
+
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "env/seeds.h"
+
+namespace crowdrl::learner {
+
+LearnerHub::LearnerHub(HubOptions options)
+    : options_(std::move(options)),
+      version_(options_.initial_version),
+      leases_issued_(options_.leases_issued) {}
+
+std::string LearnerHub::ReasonOf(const absl::Status& status) {
+  const absl::string_view m = status.message();
+  return std::string(m.substr(0, m.find(':')));
+}
+
+absl::Status LearnerHub::Reject(const absl::Status& status) {
+  counters_.chunks_rejected += 1;
+  counters_.rejected_by_reason[ReasonOf(status)] += 1;
+  return status;
+}
+
+absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& request) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (done_) {
+    return absl::FailedPreconditionError("training_done: this run has finished");
+  }
+  if (request.actor_id().empty() || request.actor_id().size() > 256) {
+    return absl::InvalidArgumentError("actor_id must have 1 to 256 characters");
+  }
+  const int num_envs =
+      request.num_envs() > 0 ? request.num_envs() : options_.config.distributed().envs_per_actor();
+  if (num_envs > env::kMaxEnvsPerActor || request.num_envs() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "num_envs must be in [0, ", env::kMaxEnvsPerActor, "], got ", request.num_envs()));
+  }
+  // A re-registering actor gives up its previous lease.
+  const auto previous = lease_of_actor_.find(request.actor_id());
+  if (previous != lease_of_actor_.end()) {
+    const auto it = leases_.find(previous->second);
+    if (it != leases_.end()) {
+      used_slots_.erase(it->second.slot);
+      leases_.erase(it);
+    }
+    lease_of_actor_.erase(previous);
+  }
+  const uint64_t stream = leases_issued_;
+  if (options_.persist_leases) {
+    const absl::Status persisted = options_.persist_leases(stream + 1);
+    if (!persisted.ok()) {
+      return absl::UnavailableError(
+          absl::StrCat("the learner cannot record the lease: ", persisted.message()));
+    }
+  }
+  leases_issued_ = stream + 1;
+  int slot = 0;
+  while (used_slots_.count(slot) != 0) ++slot;
+  used_slots_.insert(slot);
+  const uint64_t lease_id = stream + 1;
+  leases_[lease_id] = Lease{request.actor_id(), slot, num_envs};
+  lease_of_actor_[request.actor_id()] = lease_id;
+  counters_.leases_granted += 1;
+  counters_.live_leases = static_cast<int>(leases_.size());
+
+  v1::Lease lease;
+  lease.set_actor_slot(slot);
+  lease.set_seed_stream(static_cast<uint32_t>(stream));
+  *lease.mutable_config() = options_.config;
+  lease.set_policy_version(version_);
+  lease.set_num_envs(num_envs);
+  lease.set_lease_id(lease_id);
+  return lease;
+}
+
+void LearnerHub::StreamOpened() {
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.open_streams += 1;
+}
+
+void LearnerHub::StreamClosed(uint64_t lease_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.open_streams -= 1;
+  const auto it = leases_.find(lease_id);
+  if (it == leases_.end()) return;
+  used_slots_.erase(it->second.slot);
+  const auto by_actor = lease_of_actor_.find(it->second.actor_id);
+  if (by_actor != lease_of_actor_.end() && by_actor->second == lease_id) {
+    lease_of_actor_.erase(by_actor);
+  }
+  leases_.erase(it);
+  counters_.live_leases = static_cast<int>(leases_.size());
+}
+
+absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
+                                std::shared_ptr<AckSink> sink) {
+  // Tensor checks need the lease's K but not the lock; look the lease up first.
+  Lease lease;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    counters_.chunks_received += 1;
+    counters_.bytes_received += bytes;
+    if (done_) {
+      return Reject(absl::FailedPreconditionError("training_done: this run has finished"));
+    }
+    const auto it = leases_.find(chunk.lease_id());
+    if (it == leases_.end()) {
+      return Reject(absl::InvalidArgumentError(
+          absl::StrCat("unknown_lease: lease ", chunk.lease_id(), " is not live")));
+    }
+    lease = it->second;
+  }
+  if (chunk.actor_slot() != lease.slot) {
+    std::lock_guard<std::mutex> lock(mu_);
+    return Reject(absl::InvalidArgumentError(absl::StrCat(
+        "slot_mismatch: chunk says slot ", chunk.actor_slot(), ", the lease has ", lease.slot)));
+  }
+  const ChunkSpec spec{options_.config.ppo().num_steps(), lease.num_envs, options_.obs_dim,
+                       options_.gru_hidden};
+  const absl::Status tensors = ValidateChunkTensors(chunk, spec);
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!tensors.ok()) {
+    return Reject(absl::InvalidArgumentError(absl::StrCat("invalid_tensor: ", tensors.message())));
+  }
+  if (chunk.policy_version() > version_ || chunk.policy_version() < 0) {
+    return Reject(absl::InvalidArgumentError(
+        absl::StrCat("future_version: chunk of version ", chunk.policy_version(),
+                     ", the learner is at ", version_)));
+  }
+  auto last = last_sequence_.find(lease.actor_id);
+  if (last != last_sequence_.end() && chunk.sequence() <= last->second) {
+    return Reject(absl::AlreadyExistsError(absl::StrCat(
+        "duplicate_sequence: sequence ", chunk.sequence(), " after ", last->second)));
+  }
+  if (queue_.size() >= static_cast<size_t>(options_.config.distributed().queue_capacity())) {
+    return Reject(absl::ResourceExhaustedError(absl::StrCat(
+        "queue_full: ", queue_.size(), " chunks queued; the actor exceeded its credits")));
+  }
+  last_sequence_[lease.actor_id] = chunk.sequence();
+  queue_.push_back(QueuedChunk{std::move(chunk), std::move(sink), lease.actor_id, bytes});
+  queue_cv_.notify_one();
+  return absl::OkStatus();
+}
+
+void LearnerHub::AddWatcher(WeightsWatcher* watcher) {
+  std::lock_guard<std::mutex> lock(mu_);
+  watchers_.insert(watcher);
+  if (current_ != nullptr) watcher->Offer(current_);
+  if (done_) watcher->OfferDone();
+}
+
+void LearnerHub::RemoveWatcher(WeightsWatcher* watcher) {
+  std::lock_guard<std::mutex> lock(mu_);
+  watchers_.erase(watcher);
+}
+
+bool LearnerHub::Pop(QueuedChunk* out, std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (!queue_cv_.wait_for(lock, timeout, [this] { return !queue_.empty(); })) return false;
+  *out = std::move(queue_.front());
+  queue_.pop_front();
+  return true;
+}
+
+std::deque<QueuedChunk> LearnerHub::Drain() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::deque<QueuedChunk> out;
+  out.swap(queue_);
+  return out;
+}
+
+void LearnerHub::Publish(int64_t version, std::string bytes) {
+  auto weights = std::make_shared<PublishedWeights>();
+  weights->version = version;
+  weights->bytes = std::move(bytes);
+  std::lock_guard<std::mutex> lock(mu_);
+  version_ = version;
+  current_ = std::move(weights);
+  for (WeightsWatcher* w : watchers_) w->Offer(current_);
+}
+
+void LearnerHub::FinishTraining() {
+  std::lock_guard<std::mutex> lock(mu_);
+  done_ = true;
+  for (WeightsWatcher* w : watchers_) w->OfferDone();
+}
+
+int64_t LearnerHub::version() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return version_;
+}
+
+size_t LearnerHub::queue_depth() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return queue_.size();
+}
+
+HubCounters LearnerHub::counters() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return counters_;
+}
+
+}  // namespace crowdrl::learner

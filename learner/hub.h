@@ -1,0 +1,150 @@
+// LearnerHub: the state the gRPC handlers and the learner loop share. The
+// handlers register actors (leases), validate and queue chunks, and stream
+// weights to watchers; the learner loop pops chunks, acknowledges them and
+// publishes new versions. Thread-safe; no LibTorch (the learner loop is the
+// only thread that touches it).
+//
+// Lock order: the hub's mutex may be held while a watcher's or an ack sink's
+// own mutex is taken, never the other way round.
+#ifndef CROWDRL_LEARNER_HUB_H_
+#define CROWDRL_LEARNER_HUB_H_
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "crowdrl/v1/config.pb.h"
+#include "crowdrl/v1/learner.pb.h"
+#include "learner/chunk_validation.h"
+
+namespace crowdrl::learner {
+
+// Where the acknowledgements of one trajectory stream go. Send() after the
+// stream has ended is a no-op.
+class AckSink {
+ public:
+  virtual ~AckSink() = default;
+  virtual void Send(const v1::ChunkAck& ack) = 0;
+};
+
+// One version of the weights, serialized (policy/weights.h).
+struct PublishedWeights {
+  int64_t version = 0;
+  std::string bytes;
+};
+
+// A WatchPolicy stream. Offer() hands it the newest weights (it sends them
+// when it is idle, skipping versions it had no time for); OfferDone() says the
+// run finished: after the pending weights it sends training_done and ends.
+class WeightsWatcher {
+ public:
+  virtual ~WeightsWatcher() = default;
+  virtual void Offer(std::shared_ptr<const PublishedWeights> weights) = 0;
+  virtual void OfferDone() = 0;
+};
+
+struct QueuedChunk {
+  v1::TrajectoryChunk chunk;
+  std::shared_ptr<AckSink> sink;
+  std::string actor_id;
+  int64_t bytes = 0;
+};
+
+struct HubCounters {
+  int64_t leases_granted = 0;
+  int64_t chunks_received = 0;      // every chunk read from a stream
+  int64_t bytes_received = 0;       // their serialized size
+  int64_t chunks_rejected = 0;      // refused at the door (see rejected_by_reason)
+  std::map<std::string, int64_t> rejected_by_reason;
+  int open_streams = 0;             // trajectory streams now connected
+  int live_leases = 0;
+};
+
+struct HubOptions {
+  v1::RunConfig config;        // sent with every lease
+  int64_t obs_dim = 0;         // D
+  int64_t gru_hidden = 0;      // G
+  int64_t initial_version = 0;
+  uint64_t leases_issued = 0;  // seed streams already used in this run dir
+  // Called (under the hub's lock) with the new leases_issued count before a
+  // lease is returned, so a restarted learner never reuses a seed stream.
+  std::function<absl::Status(uint64_t)> persist_leases;
+};
+
+class LearnerHub {
+ public:
+  explicit LearnerHub(HubOptions options);
+
+  // --- gRPC side -----------------------------------------------------------
+  // A new lease: the lowest free slot, the next seed stream; a previous lease
+  // of the same actor_id is revoked. FAILED_PRECONDITION once training is
+  // done, INVALID_ARGUMENT for a bad request.
+  absl::StatusOr<v1::Lease> Register(const v1::RegisterRequest& request);
+  void StreamOpened();
+  // The stream of `lease_id` ended (0 if it never sent a chunk): its lease is
+  // released and the slot becomes free.
+  void StreamClosed(uint64_t lease_id);
+  // Validates the chunk (lease, slot, version, sequence, tensors). OK: queued
+  // for the learner loop, which acknowledges it. Otherwise the status to
+  // acknowledge with at once (INVALID_ARGUMENT malformed or unknown lease,
+  // ALREADY_EXISTS duplicate sequence, RESOURCE_EXHAUSTED queue full,
+  // FAILED_PRECONDITION training done); the reason is counted.
+  absl::Status Submit(v1::TrajectoryChunk chunk, int64_t bytes, std::shared_ptr<AckSink> sink);
+  void AddWatcher(WeightsWatcher* watcher);
+  void RemoveWatcher(WeightsWatcher* watcher);
+
+  // --- learner-loop side ---------------------------------------------------
+  // Waits up to `timeout` for a chunk.
+  bool Pop(QueuedChunk* out, std::chrono::milliseconds timeout);
+  // Everything still queued (to acknowledge at shutdown).
+  std::deque<QueuedChunk> Drain();
+  // Makes `version` current and offers it to every watcher.
+  void Publish(int64_t version, std::string bytes);
+  // Training finished: watchers get training_done, Register is refused,
+  // further chunks are refused with FAILED_PRECONDITION.
+  void FinishTraining();
+
+  int64_t version() const;
+  size_t queue_depth() const;
+  HubCounters counters() const;
+  const HubOptions& options() const { return options_; }
+
+  // The reason string of a rejection status (its message up to ':').
+  static std::string ReasonOf(const absl::Status& status);
+
+ private:
+  struct Lease {
+    std::string actor_id;
+    int slot = 0;
+    int num_envs = 0;
+  };
+  absl::Status Reject(const absl::Status& status);  // counts; needs mu_
+
+  const HubOptions options_;
+  mutable std::mutex mu_;
+  std::condition_variable queue_cv_;
+  std::deque<QueuedChunk> queue_;
+  std::map<uint64_t, Lease> leases_;               // live leases by id
+  std::map<std::string, uint64_t> lease_of_actor_;  // actor_id -> live lease id
+  std::map<std::string, int64_t> last_sequence_;   // actor_id -> highest sequence queued
+  std::set<int> used_slots_;
+  std::set<WeightsWatcher*> watchers_;
+  std::shared_ptr<const PublishedWeights> current_;
+  int64_t version_;
+  uint64_t leases_issued_;
+  bool done_ = false;
+  HubCounters counters_;
+};
+
+}  // namespace crowdrl::learner
+
+#endif  // CROWDRL_LEARNER_HUB_H_

@@ -1,0 +1,425 @@
+#include "learner/learner.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_split.h"
+#include "common/config.h"
+#include "common/files.h"
+#include "common/json_writer.h"
+#include "common/signals.h"
+#include "common/status_macros.h"
+#include "env/crowd_env.h"
+#include "env/seeds.h"
+#include "policy/chunk_codec.h"
+#include "policy/policy.h"
+#include "policy/weights.h"
+
+namespace crowdrl::learner {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr int kRecentEpisodes = 100;
+constexpr char kCurvesHeader[] =
+    "update,policy_version,env_steps,wall_time_s,env_steps_per_s,policy_loss,value_loss,"
+    "entropy,approx_kl,clip_fraction,grad_norm,explained_variance,lr,update_seconds,chunks,"
+    "mean_policy_lag,episodes,mean_return,success_rate,collision_rate,timeout_rate,"
+    "dropped_chunks";
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string CheckpointDir(const std::string& run_dir) { return run_dir + "/checkpoints"; }
+std::string StatePath(const std::string& run_dir) { return run_dir + "/learner_state.txt"; }
+std::string CurvesPath(const std::string& run_dir) { return run_dir + "/curves.csv"; }
+
+struct PersistedState {
+  int64_t version_high = -1;  // -1: no state file
+  uint64_t leases_issued = 0;
+};
+
+absl::StatusOr<PersistedState> ReadState(const std::string& path) {
+  absl::StatusOr<std::string> text = ReadFileToString(path);
+  if (absl::IsNotFound(text.status())) return PersistedState{};
+  CROWDRL_RETURN_IF_ERROR(text.status());
+  PersistedState state;
+  for (absl::string_view line : absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
+    const std::vector<absl::string_view> kv = absl::StrSplit(line, ' ');
+    bool ok = kv.size() == 2;
+    if (ok && kv[0] == "policy_version_high") {
+      ok = absl::SimpleAtoi(kv[1], &state.version_high);
+    } else if (ok && kv[0] == "leases_issued") {
+      ok = absl::SimpleAtoi(kv[1], &state.leases_issued);
+    }
+    if (!ok) {
+      return absl::DataLossError(absl::StrCat(path, ": cannot parse line \"", line, "\""));
+    }
+  }
+  return state;
+}
+
+// Keeps the header and the rows of updates <= `updates` (a resumed run
+// redoes what came after its checkpoint).
+absl::Status TruncateCurves(const std::string& path, int64_t updates) {
+  absl::StatusOr<std::string> text = ReadFileToString(path);
+  std::string kept = absl::StrCat(kCurvesHeader, "\n");
+  if (text.ok()) {
+    bool header = true;
+    for (absl::string_view line : absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
+      if (header) {
+        header = false;
+        continue;
+      }
+      int64_t update = 0;
+      if (absl::SimpleAtoi(line.substr(0, line.find(',')), &update) && update <= updates) {
+        absl::StrAppend(&kept, line, "\n");
+      }
+    }
+  } else if (!absl::IsNotFound(text.status())) {
+    return text.status();
+  }
+  return WriteFileAtomically(path, kept);
+}
+
+std::string Num(double v) {
+  return std::isfinite(v) ? absl::StrFormat("%.9g", v) : std::string();
+}
+
+}  // namespace
+
+std::optional<std::string> LatestCheckpoint(const std::string& run_dir) {
+  const std::vector<std::string> all = ListCheckpoints(CheckpointDir(run_dir));
+  if (all.empty()) return std::nullopt;
+  return all.back();
+}
+
+Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::ActorCritic net)
+    : config_(config), options_(std::move(options)), ppo_(net, config.ppo(), config.seed()) {}
+
+Learner::~Learner() {
+  if (server_ != nullptr) server_->Shutdown(0.0);
+}
+
+absl::StatusOr<std::unique_ptr<Learner>> Learner::Create(const v1::RunConfig& config,
+                                                         LearnerOptions options) {
+  CROWDRL_RETURN_IF_ERROR(ValidateRunConfig(config));
+  if (options.run_dir.empty()) {
+    return absl::InvalidArgumentError("the learner needs a run directory (--run_dir)");
+  }
+  if (options.torch_threads > 0) torch::set_num_threads(options.torch_threads);
+  CROWDRL_ASSIGN_OR_RETURN(policy::ActorCritic net, policy::MakeNetwork(config));
+  std::unique_ptr<Learner> learner(new Learner(config, std::move(options), net));
+  CROWDRL_RETURN_IF_ERROR(learner->Prepare());
+  return learner;
+}
+
+absl::Status Learner::Prepare() {
+  const std::string& dir = options_.run_dir;
+  CROWDRL_RETURN_IF_ERROR(MakeDirectories(CheckpointDir(dir)));
+  const std::optional<std::string> latest = LatestCheckpoint(dir);
+  if (latest.has_value() && !options_.resume) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "run directory ", dir, " already holds checkpoints (newest ", *latest,
+        "): pass --resume to continue that run, or choose another --run_dir"));
+  }
+  CROWDRL_ASSIGN_OR_RETURN(const PersistedState state, ReadState(StatePath(dir)));
+  int64_t version = 0;
+  if (options_.resume && latest.has_value()) {
+    CROWDRL_ASSIGN_OR_RETURN(
+        const CheckpointContents restored,
+        LoadCheckpoint(*latest, &ppo_.net(), &ppo_.optimizer(), &ppo_.generator()));
+    counters_ = restored.counters;
+    resumed_ = true;
+    last_checkpoint_ = *latest;
+    CROWDRL_RETURN_IF_ERROR(TruncateCurves(CurvesPath(dir), counters_.updates));
+    std::fprintf(stderr,
+                 "crowdrl learner: resuming from %s: update %lld, %lld env steps, version %lld\n",
+                 latest->c_str(), static_cast<long long>(counters_.updates),
+                 static_cast<long long>(counters_.env_steps),
+                 static_cast<long long>(counters_.policy_version));
+    version = counters_.policy_version;
+  } else {
+    if (options_.resume) {
+      std::fprintf(stderr, "crowdrl learner: no checkpoint in %s; starting a new run\n",
+                   CheckpointDir(dir).c_str());
+    }
+    CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(CurvesPath(dir), absl::StrCat(kCurvesHeader, "\n")));
+  }
+  // A version this run dir has seen before gets a new number, so chunks made
+  // by a previous learner's weights are recognised as stale.
+  if (state.version_high >= 0) version = std::max(version, state.version_high) + 1;
+  counters_.policy_version = version;
+  version_high_ = version;
+  leases_issued_ = state.leases_issued;
+  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(dir + "/config.textproto", ConfigToText(config_)));
+  CROWDRL_RETURN_IF_ERROR(WriteState());
+
+  HubOptions hub;
+  hub.config = config_;
+  hub.obs_dim = env::CrowdEnv::ObservationSize(ToEnvParams(config_.env()));
+  hub.gru_hidden = ppo_.net()->dims().gru_hidden;
+  hub.initial_version = version;
+  hub.leases_issued = leases_issued_;
+  hub.persist_leases = [this](uint64_t issued) {
+    leases_issued_ = issued;
+    if (issued == env::kSeedStreams + 1) {
+      std::fprintf(stderr,
+                   "crowdrl learner: warning: more than %u seed streams granted; episode "
+                   "seeds start to repeat (env/seeds.h)\n",
+                   env::kSeedStreams);
+    }
+    return WriteState();
+  };
+  hub_ = std::make_unique<LearnerHub>(std::move(hub));
+  CROWDRL_ASSIGN_OR_RETURN(server_, LearnerServer::Start(options_.listen, hub_.get()));
+  Publish();
+  start_ = last_checkpoint_time_ = Clock::now();
+  return absl::OkStatus();
+}
+
+void Learner::Publish() {
+  hub_->Publish(counters_.policy_version, policy::SerializeWeights(ppo_.net()));
+}
+
+absl::Status Learner::WriteState() {
+  std::lock_guard<std::mutex> lock(state_mu_);
+  return WriteFileAtomically(StatePath(options_.run_dir),
+                             absl::StrCat("policy_version_high ", version_high_.load(),
+                                          "\nleases_issued ", leases_issued_.load(), "\n"));
+}
+
+void Learner::Ack(const QueuedChunk& q, bool accepted, int code, const std::string& reason,
+                  int64_t env_steps) {
+  v1::ChunkAck ack;
+  ack.set_sequence(q.chunk.sequence());
+  ack.set_accepted(accepted);
+  ack.set_code(code);
+  ack.set_reason(reason);
+  ack.set_credits(config_.distributed().credits());
+  ack.set_env_steps(env_steps);
+  q.sink->Send(ack);
+}
+
+void Learner::Drop(const QueuedChunk& q, const std::string& reason) {
+  dropped_[reason] += 1;
+  Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition), reason, 0);
+}
+
+void Learner::Process(QueuedChunk q) {
+  const v1::TrajectoryChunk& c = q.chunk;
+  const int64_t lag = counters_.policy_version - c.policy_version();
+  const int64_t envs = c.actions().shape(1);
+  const int64_t wanted = config_.ppo().num_envs();
+  if (config_.distributed().mode() == "sync") {
+    if (lag > 0) return Drop(q, "stale_version");
+    if (batch_envs_ + envs > wanted) return Drop(q, "surplus");
+  } else if (lag > config_.distributed().max_policy_lag()) {
+    return Drop(q, "stale_version");
+  }
+  Part part;
+  part.slot = c.actor_slot();
+  part.lag = lag;
+  part.batch = policy::DecodeChunk(c);
+  part.episodes.assign(c.episodes().begin(), c.episodes().end());
+  parts_.push_back(std::move(part));
+  batch_envs_ += envs;
+  chunks_used_ += 1;
+  Ack(q, true, 0, "", config_.ppo().num_steps() * envs);
+}
+
+absl::Status Learner::Update() {
+  if (config_.distributed().mode() == "sync") {
+    // Arrival order depends on timing; slot order does not.
+    std::stable_sort(parts_.begin(), parts_.end(),
+                     [](const Part& a, const Part& b) { return a.slot < b.slot; });
+  }
+  std::vector<RolloutBatch> batches;
+  std::vector<v1::EpisodeOutcome> episodes;
+  double lag_sum = 0.0;
+  for (Part& p : parts_) {
+    batches.push_back(std::move(p.batch));
+    episodes.insert(episodes.end(), p.episodes.begin(), p.episodes.end());
+    lag_sum += static_cast<double>(p.lag);
+  }
+  const int chunks = static_cast<int>(parts_.size());
+  parts_.clear();
+  batch_envs_ = 0;
+  const RolloutBatch batch = policy::ConcatEnvs(batches);
+  ppo_.SetLearningRate(ppo_.LearningRate(counters_.env_steps));
+  const PpoStats stats = ppo_.Update(batch);
+  counters_.updates += 1;
+  counters_.env_steps += batch.steps() * batch.envs();
+  counters_.policy_version += 1;
+  version_high_ = counters_.policy_version;
+  last_stats_ = stats;
+  for (const v1::EpisodeOutcome& e : episodes) {
+    recent_.push_back(e);
+    if (recent_.size() > kRecentEpisodes) recent_.pop_front();
+  }
+  Publish();
+  CROWDRL_RETURN_IF_ERROR(WriteState());
+  CROWDRL_RETURN_IF_ERROR(AppendCurve(stats, episodes, lag_sum / std::max(1, chunks), chunks));
+  const int every = config_.checkpoint().every_updates();
+  if (every > 0 && counters_.updates % every == 0) CROWDRL_RETURN_IF_ERROR(WriteCheckpoint());
+
+  LearnerProgress p;
+  p.counters = counters_;
+  p.budget_env_steps = config_.ppo().total_env_steps();
+  p.wall_s = Since(start_);
+  p.env_steps_per_s = (counters_.env_steps - start_env_steps_) / std::max(1e-9, p.wall_s);
+  double returns = 0.0;
+  int successes = 0;
+  for (const v1::EpisodeOutcome& e : recent_) {
+    returns += e.episode_return();
+    successes += e.kind() == v1::EpisodeOutcome::KIND_REACH_GOAL;
+  }
+  p.recent_episodes = static_cast<int64_t>(recent_.size());
+  p.recent_return = recent_.empty() ? 0.0 : returns / recent_.size();
+  p.recent_success = recent_.empty() ? 0.0 : static_cast<double>(successes) / recent_.size();
+  p.chunks_used = chunks_used_;
+  p.dropped_by_reason = dropped_;
+  p.connected_actors = hub_->counters().open_streams;
+  p.last = stats;
+  {
+    std::lock_guard<std::mutex> lock(progress_mu_);
+    progress_ = p;
+  }
+  if (options_.on_update) options_.on_update(p);
+  return absl::OkStatus();
+}
+
+absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::EpisodeOutcome>& eps,
+                                  double mean_lag, int chunks) {
+  int outcomes[4] = {0, 0, 0, 0};
+  double returns = 0.0;
+  for (const v1::EpisodeOutcome& e : eps) {
+    outcomes[e.kind()] += 1;
+    returns += e.episode_return();
+  }
+  const double n = static_cast<double>(eps.size());
+  const double nan = std::nan("");
+  int64_t dropped = 0;
+  for (const auto& [reason, count] : dropped_) dropped += count;
+  const double wall = Since(start_);
+  const std::string row = absl::StrCat(
+      counters_.updates, ",", counters_.policy_version, ",", counters_.env_steps, ",",
+      Num(wall), ",", Num((counters_.env_steps - start_env_steps_) / std::max(1e-9, wall)), ",",
+      Num(s.policy_loss), ",", Num(s.value_loss), ",", Num(s.entropy), ",", Num(s.approx_kl),
+      ",", Num(s.clip_fraction), ",", Num(s.grad_norm), ",", Num(s.explained_variance), ",",
+      Num(s.lr), ",", Num(s.update_seconds), ",", chunks, ",", Num(mean_lag), ",", eps.size(),
+      ",", Num(n > 0 ? returns / n : nan), ",",
+      Num(n > 0 ? outcomes[v1::EpisodeOutcome::KIND_REACH_GOAL] / n : nan), ",",
+      Num(n > 0 ? outcomes[v1::EpisodeOutcome::KIND_COLLISION] / n : nan), ",",
+      Num(n > 0 ? outcomes[v1::EpisodeOutcome::KIND_TIMEOUT] / n : nan), ",", dropped, "\n");
+  const std::string path = CurvesPath(options_.run_dir);
+  std::FILE* f = std::fopen(path.c_str(), "a");
+  if (f == nullptr) return absl::InternalError(absl::StrCat("cannot append to ", path));
+  const bool ok = std::fputs(row.c_str(), f) >= 0;
+  if (std::fclose(f) != 0 || !ok) {
+    return absl::InternalError(absl::StrCat("writing ", path, " failed"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status Learner::WriteCheckpoint() {
+  const std::string dir = CheckpointDir(options_.run_dir);
+  const std::string path = CheckpointPath(dir, counters_.updates);
+  CROWDRL_RETURN_IF_ERROR(SaveCheckpoint(path, config_, counters_, ppo_.net(),
+                                         &ppo_.optimizer(), &ppo_.generator()));
+  CROWDRL_RETURN_IF_ERROR(PruneCheckpoints(dir, config_.checkpoint().keep_last()));
+  last_checkpoint_ = path;
+  last_checkpoint_time_ = Clock::now();
+  return absl::OkStatus();
+}
+
+absl::Status Learner::Run() {
+  start_ = Clock::now();
+  start_env_steps_ = counters_.env_steps;
+  const int64_t budget = config_.ppo().total_env_steps();
+  const int64_t wanted = config_.ppo().num_envs();
+  const double every_s = config_.checkpoint().every_seconds();
+  int64_t updates_here = 0;
+  int64_t checkpointed_at = resumed_ ? counters_.updates : -1;
+  absl::Status status = absl::OkStatus();
+  while (counters_.env_steps < budget &&
+         (options_.max_updates == 0 || updates_here < options_.max_updates)) {
+    if (StopRequested()) {
+      std::fprintf(stderr, "crowdrl learner: stop requested (signal %d); checkpointing\n",
+                   StopSignal());
+      break;
+    }
+    QueuedChunk q;
+    if (hub_->Pop(&q, std::chrono::milliseconds(100))) Process(std::move(q));
+    if (batch_envs_ >= wanted) {
+      status = Update();
+      if (!status.ok()) break;
+      ++updates_here;
+      if (last_checkpoint_ == CheckpointPath(CheckpointDir(options_.run_dir), counters_.updates)) {
+        checkpointed_at = counters_.updates;
+      }
+    }
+    if (every_s > 0 && Since(last_checkpoint_time_) > every_s &&
+        checkpointed_at != counters_.updates) {
+      status = WriteCheckpoint();
+      if (!status.ok()) break;
+      checkpointed_at = counters_.updates;
+    }
+  }
+  hub_->FinishTraining();
+  if (status.ok() && checkpointed_at != counters_.updates && counters_.updates > 0) {
+    status = WriteCheckpoint();
+  }
+  // Tell the actors; give them a moment to disconnect by themselves.
+  const Clock::time_point drain_start = Clock::now();
+  while (true) {
+    for (const QueuedChunk& q : hub_->Drain()) {
+      Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition), "training_done", 0);
+    }
+    if (hub_->counters().open_streams == 0 || Since(drain_start) > options_.drain_s) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  server_->Shutdown(1.0);
+  const absl::Status summary = WriteSummary(status);
+  return status.ok() ? summary : status;
+}
+
+LearnerProgress Learner::progress() const {
+  std::lock_guard<std::mutex> lock(progress_mu_);
+  return progress_;
+}
+
+absl::Status Learner::WriteSummary(const absl::Status& run_status) {
+  const HubCounters hub = hub_->counters();
+  const double wall = Since(start_);
+  JsonWriter json;
+  json.BeginObject()
+      .Field("status", run_status.ok() ? std::string("ok") : run_status.ToString())
+      .Field("mode", config_.distributed().mode())
+      .Key("updates").Int(counters_.updates)
+      .Key("env_steps").Int(counters_.env_steps)
+      .Key("policy_version").Int(counters_.policy_version)
+      .Field("resumed", resumed_)
+      .Field("wall_time_s", wall)
+      .Field("env_steps_per_s", (counters_.env_steps - start_env_steps_) / std::max(1e-9, wall))
+      .Key("chunks_received").Int(hub.chunks_received)
+      .Key("bytes_received").Int(hub.bytes_received)
+      .Key("chunks_used").Int(chunks_used_)
+      .Key("chunks_unused_at_stop").Int(static_cast<long long>(parts_.size()))
+      .Key("leases_granted").Int(hub.leases_granted)
+      .Field("last_checkpoint", last_checkpoint_)
+      .Key("dropped").BeginObject();
+  for (const auto& [reason, count] : dropped_) json.Key(reason).Int(count);
+  json.EndObject().Key("rejected").BeginObject();
+  for (const auto& [reason, count] : hub.rejected_by_reason) json.Key(reason).Int(count);
+  json.EndObject().EndObject();
+  return WriteFileAtomically(options_.run_dir + "/summary.json", json.str() + "\n");
+}
+
+}  // namespace crowdrl::learner

@@ -1,0 +1,142 @@
+// The learner process: the gRPC server, the ingestion loop that turns actor
+// chunks into PPO updates (sync or async mode), the weight broadcast,
+// checkpoints and the training curves. Everything LibTorch runs on the
+// thread that calls Run(); the gRPC handlers only touch the LearnerHub.
+//
+// Run directory:
+//   config.textproto      the effective run config
+//   curves.csv            one row per update (docs/distributed.md lists the columns)
+//   checkpoints/ckpt-*.pt periodic, on SIGTERM / SIGINT and at the end
+//   learner_state.txt     highest policy version and seed streams ever used,
+//                         so a restarted learner never reuses either
+//   summary.json          counters at exit
+#ifndef CROWDRL_LEARNER_LEARNER_H_
+#define CROWDRL_LEARNER_LEARNER_H_
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <torch/torch.h>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "crowdrl/v1/config.pb.h"
+#include "learner/checkpoint.h"
+#include "learner/hub.h"
+#include "learner/ppo.h"
+#include "learner/server.h"
+
+namespace crowdrl::learner {
+
+// What the progress line and the tests read.
+struct LearnerProgress {
+  TrainingCounters counters;
+  int64_t budget_env_steps = 0;
+  double wall_s = 0.0;             // since Run() started
+  double env_steps_per_s = 0.0;    // consumed, since Run() started
+  double recent_return = 0.0;      // mean over the last 100 finished episodes
+  double recent_success = 0.0;     // success rate over them
+  int64_t recent_episodes = 0;     // how many (<= 100)
+  int64_t chunks_used = 0;
+  std::map<std::string, int64_t> dropped_by_reason;  // decided by the loop
+  int connected_actors = 0;
+  PpoStats last;
+};
+
+struct LearnerOptions {
+  std::string run_dir;
+  std::string listen = "127.0.0.1:0";
+  // Continue from the newest checkpoint in run_dir (start fresh if there is
+  // none). Without it, a run_dir that already has checkpoints is refused.
+  bool resume = false;
+  int torch_threads = 0;  // 0: LibTorch's default
+  // Called after every update on the learner thread.
+  std::function<void(const LearnerProgress&)> on_update;
+  // Stop after this many updates in this process (0 = budget only; tests).
+  int64_t max_updates = 0;
+  // After the run ends, how long to wait for actors to disconnect.
+  double drain_s = 5.0;
+};
+
+// The newest checkpoint under <run_dir>/checkpoints, if any.
+std::optional<std::string> LatestCheckpoint(const std::string& run_dir);
+
+class Learner {
+ public:
+  // Validates, prepares the run directory, restores a checkpoint (resume),
+  // starts listening and publishes the first version.
+  static absl::StatusOr<std::unique_ptr<Learner>> Create(const v1::RunConfig& config,
+                                                         LearnerOptions options);
+  ~Learner();
+
+  int port() const { return server_->port(); }
+  // Trains until ppo.total_env_steps, max_updates or a stop signal, then
+  // checkpoints, tells the actors the run finished and stops the server.
+  absl::Status Run();
+  LearnerProgress progress() const;
+  // The checkpoint written last (empty before the first).
+  const std::string& last_checkpoint() const { return last_checkpoint_; }
+  bool resumed() const { return resumed_; }
+
+ private:
+  Learner(const v1::RunConfig& config, LearnerOptions options, policy::ActorCritic net);
+  absl::Status Prepare();
+  // Accept or drop one chunk (sync / async rules); acknowledges it.
+  void Process(QueuedChunk queued);
+  void Ack(const QueuedChunk& q, bool accepted, int code, const std::string& reason,
+           int64_t env_steps);
+  void Drop(const QueuedChunk& q, const std::string& reason);
+  absl::Status Update();
+  absl::Status WriteCheckpoint();
+  absl::Status WriteState();
+  absl::Status AppendCurve(const PpoStats& stats, const std::vector<v1::EpisodeOutcome>& episodes,
+                           double mean_lag, int chunks);
+  absl::Status WriteSummary(const absl::Status& run_status);
+  void Publish();
+
+  v1::RunConfig config_;
+  LearnerOptions options_;
+  PpoLearner ppo_;
+  TrainingCounters counters_;
+  // Highest version ever published and seed streams ever granted in this run
+  // dir (written by the learner thread and the Register handler).
+  std::atomic<int64_t> version_high_{0};
+  std::atomic<uint64_t> leases_issued_{0};
+  std::mutex state_mu_;  // one writer of learner_state.txt at a time
+  std::unique_ptr<LearnerHub> hub_;
+  std::unique_ptr<LearnerServer> server_;
+  bool resumed_ = false;
+  std::string last_checkpoint_;
+  std::chrono::steady_clock::time_point start_, last_checkpoint_time_;
+  int64_t start_env_steps_ = 0;
+
+  // The batch being assembled: decoded chunks and what came with them.
+  struct Part {
+    int slot = 0;
+    int64_t lag = 0;
+    RolloutBatch batch;
+    std::vector<v1::EpisodeOutcome> episodes;
+  };
+  std::vector<Part> parts_;
+  int64_t batch_envs_ = 0;
+
+  std::deque<v1::EpisodeOutcome> recent_;  // last 100 episodes
+  int64_t chunks_used_ = 0;
+  std::map<std::string, int64_t> dropped_;
+  PpoStats last_stats_;
+  mutable std::mutex progress_mu_;  // guards the copy progress() reads
+  LearnerProgress progress_;
+};
+
+}  // namespace crowdrl::learner
+
+#endif  // CROWDRL_LEARNER_LEARNER_H_

@@ -1,0 +1,337 @@
+#include "learner/server.h"
+
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include <chrono>
+#include <deque>
+#include <mutex>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "crowdrl/v1/learner.grpc.pb.h"
+
+namespace crowdrl::learner {
+namespace {
+
+constexpr char kServiceName[] = "crowdrl.v1.Learner";
+
+grpc::Status ToGrpc(const absl::Status& s) {
+  return grpc::Status(static_cast<grpc::StatusCode>(s.code()), std::string(s.message()));
+}
+
+class TrajectoryStream;
+
+// The ack side of one trajectory stream: acks may be sent from any thread;
+// one write is in flight at a time, the rest wait in order. The stream's
+// Finish comes only when no write is in flight, so `stream_` is valid while
+// `writing_` is set.
+class AckChannel final : public AckSink {
+ public:
+  explicit AckChannel(TrajectoryStream* stream) : stream_(stream) {}
+  void Send(const v1::ChunkAck& ack) override;
+  void WriteDone(bool ok);
+  void ReadsDone();
+  void Cancelled();
+  void Detach();
+  bool finished() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return finished_;
+  }
+
+ private:
+  // Needs mu_ held via `lock`; releases it.
+  void StartWriteOrFinish(std::unique_lock<std::mutex>& lock);
+
+  std::mutex mu_;
+  TrajectoryStream* stream_;
+  std::deque<v1::ChunkAck> pending_;
+  bool writing_ = false;
+  bool reads_done_ = false;
+  bool cancelled_ = false;
+  bool failed_ = false;
+  bool finished_ = false;
+};
+
+class TrajectoryStream final
+    : public grpc::ServerBidiReactor<v1::TrajectoryChunk, v1::ChunkAck> {
+ public:
+  TrajectoryStream(grpc::CallbackServerContext* context, LearnerHub* hub) : hub_(hub) {
+    const auto& metadata = context->client_metadata();
+    const auto it = metadata.find(kLeaseMetadataKey);
+    if (it != metadata.end()) {
+      uint64_t id = 0;
+      if (absl::SimpleAtoi(absl::string_view(it->second.data(), it->second.size()), &id)) {
+        lease_id_ = id;
+      }
+    }
+    channel_ = std::make_shared<AckChannel>(this);
+    hub_->StreamOpened();
+    StartRead(&incoming_);
+  }
+
+  void OnReadDone(bool ok) override {
+    if (!ok) {
+      channel_->ReadsDone();
+      return;
+    }
+    const int64_t bytes = static_cast<int64_t>(incoming_.ByteSizeLong());
+    v1::TrajectoryChunk chunk;
+    chunk.Swap(&incoming_);
+    const int64_t sequence = chunk.sequence();
+    const absl::Status status = hub_->Submit(std::move(chunk), bytes, channel_);
+    if (!status.ok()) {
+      v1::ChunkAck ack;
+      ack.set_sequence(sequence);
+      ack.set_accepted(false);
+      ack.set_code(static_cast<int>(status.code()));
+      ack.set_reason(LearnerHub::ReasonOf(status));
+      ack.set_credits(hub_->options().config.distributed().credits());
+      channel_->Send(ack);
+    }
+    if (!channel_->finished()) StartRead(&incoming_);
+  }
+  void OnWriteDone(bool ok) override { channel_->WriteDone(ok); }
+  void OnCancel() override { channel_->Cancelled(); }
+  void OnDone() override {
+    channel_->Detach();
+    hub_->StreamClosed(lease_id_);
+    delete this;
+  }
+
+ private:
+  LearnerHub* hub_;
+  uint64_t lease_id_ = 0;
+  std::shared_ptr<AckChannel> channel_;
+  v1::TrajectoryChunk incoming_;
+};
+
+void AckChannel::Send(const v1::ChunkAck& ack) {
+  std::unique_lock<std::mutex> lock(mu_);
+  if (stream_ == nullptr || finished_ || failed_ || cancelled_) return;
+  pending_.push_back(ack);
+  if (writing_) return;
+  StartWriteOrFinish(lock);
+}
+
+void AckChannel::StartWriteOrFinish(std::unique_lock<std::mutex>& lock) {
+  if (!pending_.empty() && !failed_ && !cancelled_) {
+    writing_ = true;
+    const v1::ChunkAck* next = &pending_.front();  // deque: stable while we push back
+    TrajectoryStream* stream = stream_;
+    lock.unlock();
+    stream->StartWrite(next);
+    return;
+  }
+  writing_ = false;
+  if (!finished_ && (reads_done_ || cancelled_ || failed_)) {
+    finished_ = true;
+    TrajectoryStream* stream = stream_;
+    const bool ok = reads_done_ && !cancelled_ && !failed_;
+    lock.unlock();
+    stream->Finish(ok ? grpc::Status::OK : grpc::Status::CANCELLED);
+  }
+}
+
+void AckChannel::WriteDone(bool ok) {
+  std::unique_lock<std::mutex> lock(mu_);
+  pending_.pop_front();
+  if (!ok) {
+    failed_ = true;
+    pending_.clear();
+  }
+  StartWriteOrFinish(lock);
+}
+
+void AckChannel::ReadsDone() {
+  std::unique_lock<std::mutex> lock(mu_);
+  reads_done_ = true;
+  if (!writing_) StartWriteOrFinish(lock);
+}
+
+void AckChannel::Cancelled() {
+  std::unique_lock<std::mutex> lock(mu_);
+  cancelled_ = true;
+  if (!writing_) StartWriteOrFinish(lock);
+}
+
+void AckChannel::Detach() {
+  std::lock_guard<std::mutex> lock(mu_);
+  stream_ = nullptr;
+  finished_ = true;
+}
+
+// WatchPolicy: sends the newest version in parts; versions that came while it
+// was sending are skipped; after training_done it finishes.
+class PolicyStream final : public grpc::ServerWriteReactor<v1::PolicyWeights>,
+                           public WeightsWatcher {
+ public:
+  PolicyStream(LearnerHub* hub, int64_t have_version) : hub_(hub), sent_version_(have_version) {
+    hub_->AddWatcher(this);
+  }
+
+  void Offer(std::shared_ptr<const PublishedWeights> weights) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (weights->version <= sent_version_) return;
+    next_ = std::move(weights);
+    if (!writing_) StartNext(lock);
+  }
+  void OfferDone() override {
+    std::unique_lock<std::mutex> lock(mu_);
+    done_ = true;
+    if (!writing_) StartNext(lock);
+  }
+  void OnWriteDone(bool ok) override {
+    std::unique_lock<std::mutex> lock(mu_);
+    writing_ = false;
+    if (!ok) failed_ = true;
+    StartNext(lock);
+  }
+  void OnCancel() override {
+    std::unique_lock<std::mutex> lock(mu_);
+    cancelled_ = true;
+    if (!writing_) StartNext(lock);
+  }
+  void OnDone() override {
+    hub_->RemoveWatcher(this);
+    delete this;
+  }
+
+ private:
+  // Needs mu_ held via `lock`; releases it before calling into gRPC.
+  void StartNext(std::unique_lock<std::mutex>& lock) {
+    if (finished_) return;
+    if (cancelled_ || failed_) {
+      FinishLocked(lock, grpc::Status::CANCELLED);
+      return;
+    }
+    if (sending_ == nullptr && next_ != nullptr) {
+      sending_ = std::move(next_);
+      next_ = nullptr;
+      part_ = 0;
+    }
+    if (sending_ != nullptr) {
+      const size_t size = sending_->bytes.size();
+      const int parts = static_cast<int>(std::max<size_t>(1, (size + kWeightsPartBytes - 1) /
+                                                                 kWeightsPartBytes));
+      message_.Clear();
+      message_.set_policy_version(sending_->version);
+      message_.set_part(part_);
+      message_.set_num_parts(parts);
+      message_.set_data(sending_->bytes.substr(part_ * kWeightsPartBytes, kWeightsPartBytes));
+      if (++part_ == parts) {
+        sent_version_ = sending_->version;
+        sending_ = nullptr;
+      }
+      writing_ = true;
+      lock.unlock();
+      StartWrite(&message_);
+      return;
+    }
+    if (done_ && !done_sent_) {
+      done_sent_ = true;
+      message_.Clear();
+      message_.set_policy_version(sent_version_);
+      message_.set_training_done(true);
+      writing_ = true;
+      lock.unlock();
+      StartWrite(&message_);
+      return;
+    }
+    if (done_sent_) FinishLocked(lock, grpc::Status::OK);
+  }
+  void FinishLocked(std::unique_lock<std::mutex>& lock, const grpc::Status& status) {
+    finished_ = true;
+    lock.unlock();
+    Finish(status);
+  }
+
+  LearnerHub* hub_;
+  std::mutex mu_;
+  int64_t sent_version_;
+  std::shared_ptr<const PublishedWeights> next_;     // newest version not yet started
+  std::shared_ptr<const PublishedWeights> sending_;  // version whose parts are going out
+  int part_ = 0;
+  v1::PolicyWeights message_;
+  bool writing_ = false;
+  bool done_ = false;
+  bool done_sent_ = false;
+  bool cancelled_ = false;
+  bool failed_ = false;
+  bool finished_ = false;
+};
+
+}  // namespace
+
+class LearnerServer::Service final : public v1::Learner::CallbackService {
+ public:
+  explicit Service(LearnerHub* hub) : hub_(hub) {}
+
+  grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* context,
+                                     const v1::RegisterRequest* request,
+                                     v1::Lease* response) override {
+    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    absl::StatusOr<v1::Lease> lease = hub_->Register(*request);
+    if (lease.ok()) {
+      *response = *std::move(lease);
+      reactor->Finish(grpc::Status::OK);
+    } else {
+      reactor->Finish(ToGrpc(lease.status()));
+    }
+    return reactor;
+  }
+
+  grpc::ServerBidiReactor<v1::TrajectoryChunk, v1::ChunkAck>* StreamTrajectories(
+      grpc::CallbackServerContext* context) override {
+    return new TrajectoryStream(context, hub_);
+  }
+
+  grpc::ServerWriteReactor<v1::PolicyWeights>* WatchPolicy(
+      grpc::CallbackServerContext* /*context*/, const v1::WatchPolicyRequest* request) override {
+    return new PolicyStream(hub_, request->have_version());
+  }
+
+ private:
+  LearnerHub* hub_;
+};
+
+absl::StatusOr<std::unique_ptr<LearnerServer>> LearnerServer::Start(const std::string& address,
+                                                                    LearnerHub* hub) {
+  std::unique_ptr<LearnerServer> server(new LearnerServer());
+  server->service_ = std::make_unique<Service>(hub);
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  const int limit = static_cast<int>(hub->options().config.distributed().max_message_bytes());
+  builder.SetMaxReceiveMessageSize(limit);
+  builder.SetMaxSendMessageSize(limit);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+                             kKeepaliveTimeMs / 2);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder.AddListeningPort(address, grpc::InsecureServerCredentials(), &server->port_);
+  builder.RegisterService(server->service_.get());
+  server->server_ = builder.BuildAndStart();
+  if (server->server_ == nullptr || server->port_ == 0) {
+    return absl::UnavailableError(absl::StrCat(
+        "cannot listen on ", address, " (address in use, or not a HOST:PORT of this machine?)"));
+  }
+  grpc::HealthCheckServiceInterface* health = server->server_->GetHealthCheckService();
+  if (health != nullptr) {
+    health->SetServingStatus(true);
+    health->SetServingStatus(kServiceName, true);
+  }
+  return server;
+}
+
+void LearnerServer::Shutdown(double grace_s) {
+  if (server_ == nullptr) return;
+  grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService();
+  if (health != nullptr) health->Shutdown();
+  server_->Shutdown(std::chrono::system_clock::now() +
+                    std::chrono::milliseconds(static_cast<int64_t>(grace_s * 1000)));
+  server_->Wait();
+  server_.reset();
+}
+
+LearnerServer::~LearnerServer() { Shutdown(0.0); }
+
+}  // namespace crowdrl::learner
