@@ -262,6 +262,10 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
       options_.learner_address, grpc::InsecureChannelCredentials(), args);
   std::unique_ptr<v1::Learner::Stub> stub = v1::Learner::NewStub(channel);
 
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    progressed_ = false;  // the backoff grows until a session makes progress
+  }
   // Register.
   v1::Lease lease;
   {
@@ -295,7 +299,6 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
     in_flight_ = 0;
     credits_ = config_.distributed().credits();
     stream_broken_ = false;
-    progressed_ = false;
   }
   {
     std::lock_guard<std::mutex> lock(mailbox_.mu);

@@ -38,8 +38,12 @@ crowdrl_test(common_test unit
 crowdrl_test(configs_conformance_test unit
   SOURCES configs_conformance_test.cc
   LIBS crowdrl_env crowdrl_common)
+crowdrl_test(hub_test unit
+  SOURCES learner/hub_test.cc
+  LIBS crowdrl_learner_service crowdrl_env crowdrl_common)
 crowdrl_test(learner_test unit
-  SOURCES policy/networks_test.cc learner/ppo_test.cc learner/checkpoint_test.cc
+  SOURCES policy/networks_test.cc policy/rollout_test.cc learner/ppo_test.cc
+          learner/checkpoint_test.cc
   LIBS crowdrl_learner crowdrl_policy crowdrl_common)
 crowdrl_test(learning_test slow
   SOURCES learner/learning_test.cc
@@ -52,3 +56,11 @@ crowdrl_test(eval_checkpoint_test integration
   SOURCES cli/eval_checkpoint_test.cc
   LIBS crowdrl_learner crowdrl_common absl::strings)
 add_dependencies(eval_checkpoint_test crowdrl)
+crowdrl_test(distributed_test integration
+  SOURCES integration/distributed_test.cc
+  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+add_dependencies(distributed_test crowdrl)
+crowdrl_test(equivalence_test integration
+  SOURCES integration/equivalence_test.cc
+  LIBS crowdrl_learner crowdrl_common absl::strings)
+add_dependencies(equivalence_test crowdrl)

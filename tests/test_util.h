@@ -2,6 +2,9 @@
 #ifndef CROWDRL_TESTS_TEST_UTIL_H_
 #define CROWDRL_TESTS_TEST_UTIL_H_
 
+#include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +35,29 @@ struct CommandResult {
 // Runs `crowdrl` with the arguments (no shell), bounded by timeout_s.
 CommandResult RunCrowdrl(const std::vector<std::string>& args,
                          int timeout_s = 120);
+
+// A crowdrl process running in the background (stdout + stderr to a log
+// file). The destructor kills it if it still runs.
+class ChildProcess {
+ public:
+  static std::unique_ptr<ChildProcess> Start(const std::vector<std::string>& args,
+                                             const std::string& log_path);
+  ~ChildProcess();
+  int pid() const { return pid_; }
+  void Signal(int sig);
+  // The exit code (or 128 + signal) once it ends; nullopt after timeout_s.
+  std::optional<int> Wait(double timeout_s);
+
+ private:
+  explicit ChildProcess(int pid) : pid_(pid) {}
+  int pid_;
+  std::optional<int> exit_;
+};
+
+// Polls `condition` every 50 ms for up to timeout_s.
+bool WaitFor(const std::function<bool()>& condition, double timeout_s);
+// A TCP port on 127.0.0.1 that was free a moment ago.
+int FreeLoopbackPort();
 
 }  // namespace crowdrl::testing
 

@@ -1,0 +1,61 @@
+// Reading what a run directory holds (curves.csv, summary.json, actor
+// summaries) in the integration tests.
+#ifndef CROWDRL_TESTS_INTEGRATION_RUN_FILES_H_
+#define CROWDRL_TESTS_INTEGRATION_RUN_FILES_H_
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
+#include "google/protobuf/struct.pb.h"
+#include "tests/test_util.h"
+
+namespace crowdrl::testing {
+
+// curves.csv as rows of column -> value (empty cells are absent).
+inline std::vector<std::map<std::string, double>> ReadCurves(const std::string& run_dir) {
+  std::vector<std::map<std::string, double>> rows;
+  const std::string path = run_dir + "/curves.csv";
+  if (!std::filesystem::exists(path)) return rows;
+  const std::string text = ReadFileOrDie(path);
+  std::vector<std::string> header;
+  for (absl::string_view line : absl::StrSplit(text, '\n', absl::SkipEmpty())) {
+    const std::vector<std::string> cells = absl::StrSplit(line, ',');
+    if (header.empty()) {
+      header = cells;
+      continue;
+    }
+    std::map<std::string, double> row;
+    for (size_t i = 0; i < cells.size() && i < header.size(); ++i) {
+      double v = 0;
+      if (absl::SimpleAtod(cells[i], &v)) row[header[i]] = v;
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+inline google::protobuf::Value ReadJson(const std::string& path) {
+  return ParseJsonOrDie(ReadFileOrDie(path));
+}
+
+// The actor summaries <run_dir>/actors/*.json.
+inline std::vector<google::protobuf::Value> ActorSummaries(const std::string& dir) {
+  std::vector<google::protobuf::Value> out;
+  if (!std::filesystem::exists(dir)) return out;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() == ".json") out.push_back(ReadJson(entry.path().string()));
+  }
+  return out;
+}
+
+inline double Num(const google::protobuf::Value& v, const std::string& key) {
+  return Field(v, key).number_value();
+}
+
+}  // namespace crowdrl::testing
+
+#endif  // CROWDRL_TESTS_INTEGRATION_RUN_FILES_H_

@@ -1,0 +1,230 @@
+// LearnerHub (leases, validation gate, queue, watchers) and the chunk
+// validation, without gRPC or LibTorch.
+#include "learner/hub.h"
+
+#include <cmath>
+#include <vector>
+
+#include "common/config.h"
+#include "common/tensor_codec.h"
+#include "env/crowd_env.h"
+#include "gtest/gtest.h"
+#include "learner/chunk_validation.h"
+#include "tests/test_util.h"
+
+namespace crowdrl::learner {
+namespace {
+
+v1::RunConfig TestConfig() {
+  auto c = LoadRunConfig("", {"env.human_num=3", "ppo.num_steps=4",
+                              "distributed.envs_per_actor=2", "distributed.queue_capacity=3"});
+  EXPECT_TRUE(c.ok()) << c.status();
+  return *c;
+}
+
+HubOptions Options() {
+  HubOptions o;
+  o.config = TestConfig();
+  o.obs_dim = env::CrowdEnv::ObservationSize(ToEnvParams(o.config.env()));
+  o.gru_hidden = 5;
+  o.initial_version = 3;
+  return o;
+}
+
+v1::TrajectoryChunk Chunk(const HubOptions& o, const v1::Lease& lease, int64_t sequence,
+                          int64_t version) {
+  const int64_t t = o.config.ppo().num_steps(), k = lease.num_envs(), d = o.obs_dim;
+  v1::TrajectoryChunk c;
+  c.set_actor_slot(lease.actor_slot());
+  c.set_lease_id(lease.lease_id());
+  c.set_sequence(sequence);
+  c.set_policy_version(version);
+  auto fill = [](std::vector<int64_t> shape, float value, v1::Tensor* out) {
+    int64_t n = 1;
+    for (int64_t s : shape) n *= s;
+    const std::vector<float> data(n, value);
+    EncodeFloatTensor(data.data(), shape, out);
+  };
+  fill({t, k, d}, 0.5f, c.mutable_observations());
+  fill({t, k}, 1.0f, c.mutable_starts());
+  fill({k, o.gru_hidden}, 0.0f, c.mutable_initial_hidden());
+  fill({t, k, 2}, -0.25f, c.mutable_actions());
+  fill({t, k}, -1.0f, c.mutable_log_probs());
+  fill({t, k}, 0.1f, c.mutable_values());
+  fill({t, k}, 0.01f, c.mutable_rewards());
+  fill({t, k}, 0.0f, c.mutable_dones());
+  fill({k}, 0.2f, c.mutable_bootstrap_value());
+  fill({k, d}, 0.5f, c.mutable_bootstrap_observation());
+  return c;
+}
+
+v1::RegisterRequest Request(const std::string& id, int envs = 0) {
+  v1::RegisterRequest r;
+  r.set_actor_id(id);
+  r.set_num_envs(envs);
+  return r;
+}
+
+class RecordingSink : public AckSink {
+ public:
+  void Send(const v1::ChunkAck& ack) override { acks.push_back(ack); }
+  std::vector<v1::ChunkAck> acks;
+};
+
+TEST(HubTest, LeasesHaveDistinctSlotsAndSeedStreams) {
+  std::vector<uint64_t> persisted;
+  HubOptions o = Options();
+  o.leases_issued = 5;
+  o.persist_leases = [&](uint64_t n) {
+    persisted.push_back(n);
+    return absl::OkStatus();
+  };
+  LearnerHub hub(o);
+  auto a = hub.Register(Request("a"));
+  auto b = hub.Register(Request("b", 4));
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->actor_slot(), 0);
+  EXPECT_EQ(b->actor_slot(), 1);
+  EXPECT_EQ(a->seed_stream(), 5u);  // continues after the streams already used
+  EXPECT_EQ(b->seed_stream(), 6u);
+  EXPECT_NE(a->lease_id(), b->lease_id());
+  EXPECT_EQ(a->num_envs(), 2);  // distributed.envs_per_actor
+  EXPECT_EQ(b->num_envs(), 4);  // asked for
+  EXPECT_EQ(a->policy_version(), 3);
+  EXPECT_EQ(a->config().env().human_num(), 3);
+  EXPECT_EQ(persisted, (std::vector<uint64_t>{6, 7}));
+
+  // The slot of a closed stream is reused, its seed stream never.
+  hub.StreamOpened();
+  hub.StreamClosed(a->lease_id());
+  auto c = hub.Register(Request("c"));
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->actor_slot(), 0);
+  EXPECT_EQ(c->seed_stream(), 7u);
+}
+
+TEST(HubTest, BadRegistrationsAreRefused) {
+  LearnerHub hub(Options());
+  EXPECT_EQ(hub.Register(Request("")).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(hub.Register(Request("x", 65)).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(hub.Register(Request("x", -1)).status().code(), absl::StatusCode::kInvalidArgument);
+  HubOptions o = Options();
+  o.persist_leases = [](uint64_t) { return absl::InternalError("disk full"); };
+  LearnerHub failing(o);
+  EXPECT_EQ(failing.Register(Request("x")).status().code(), absl::StatusCode::kUnavailable);
+}
+
+TEST(HubTest, SubmitQueuesValidChunksAndRejectsTheRest) {
+  const HubOptions o = Options();
+  LearnerHub hub(o);
+  auto lease = hub.Register(Request("a"));
+  ASSERT_TRUE(lease.ok());
+  auto sink = std::make_shared<RecordingSink>();
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 0, 3), 100, sink));
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 1, 2), 100, sink));  // older is fine here
+  QueuedChunk q;
+  ASSERT_TRUE(hub.Pop(&q, std::chrono::milliseconds(10)));
+  EXPECT_EQ(q.chunk.sequence(), 0);
+  EXPECT_EQ(q.actor_id, "a");
+  EXPECT_EQ(q.sink, sink);
+
+  auto code = [&](v1::TrajectoryChunk c) { return hub.Submit(std::move(c), 1, sink).code(); };
+  EXPECT_EQ(code(Chunk(o, *lease, 2, 4)), absl::StatusCode::kInvalidArgument);   // future
+  EXPECT_EQ(code(Chunk(o, *lease, 1, 3)), absl::StatusCode::kAlreadyExists);     // duplicate
+  v1::TrajectoryChunk wrong_slot = Chunk(o, *lease, 2, 3);
+  wrong_slot.set_actor_slot(7);
+  EXPECT_EQ(code(wrong_slot), absl::StatusCode::kInvalidArgument);
+  v1::TrajectoryChunk unknown = Chunk(o, *lease, 2, 3);
+  unknown.set_lease_id(999);
+  EXPECT_EQ(code(unknown), absl::StatusCode::kInvalidArgument);
+  v1::TrajectoryChunk bad = Chunk(o, *lease, 2, 3);
+  bad.mutable_values()->mutable_data()->resize(4);
+  EXPECT_EQ(code(bad), absl::StatusCode::kInvalidArgument);
+
+  // Capacity 3: one queued, two more fit, the fourth does not.
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 2, 3), 1, sink));
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 3, 3), 1, sink));
+  EXPECT_EQ(code(Chunk(o, *lease, 4, 3)), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(hub.queue_depth(), 3u);
+
+  const HubCounters c = hub.counters();
+  EXPECT_EQ(c.chunks_received, 10);
+  EXPECT_EQ(c.chunks_rejected, 6);
+  EXPECT_EQ(c.rejected_by_reason.at("future_version"), 1);
+  EXPECT_EQ(c.rejected_by_reason.at("duplicate_sequence"), 1);
+  EXPECT_EQ(c.rejected_by_reason.at("slot_mismatch"), 1);
+  EXPECT_EQ(c.rejected_by_reason.at("unknown_lease"), 1);
+  EXPECT_EQ(c.rejected_by_reason.at("invalid_tensor"), 1);
+  EXPECT_EQ(c.rejected_by_reason.at("queue_full"), 1);
+
+  // A re-registration revokes the previous lease of the same actor.
+  auto again = hub.Register(Request("a"));
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(code(Chunk(o, *lease, 9, 3)), absl::StatusCode::kInvalidArgument);
+  hub.FinishTraining();
+  EXPECT_EQ(code(Chunk(o, *again, 10, 3)), absl::StatusCode::kFailedPrecondition);
+  EXPECT_EQ(hub.Register(Request("b")).status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
+class RecordingWatcher : public WeightsWatcher {
+ public:
+  void Offer(std::shared_ptr<const PublishedWeights> w) override { versions.push_back(w->version); }
+  void OfferDone() override { done = true; }
+  std::vector<int64_t> versions;
+  bool done = false;
+};
+
+TEST(HubTest, WatchersGetTheCurrentVersionAtOnceThenEveryNewOne) {
+  LearnerHub hub(Options());
+  hub.Publish(3, "w3");
+  RecordingWatcher w;
+  hub.AddWatcher(&w);
+  EXPECT_EQ(w.versions, (std::vector<int64_t>{3}));
+  hub.Publish(4, "w4");
+  EXPECT_EQ(w.versions, (std::vector<int64_t>{3, 4}));
+  EXPECT_EQ(hub.version(), 4);
+  hub.FinishTraining();
+  EXPECT_TRUE(w.done);
+  hub.RemoveWatcher(&w);
+  hub.Publish(5, "w5");
+  EXPECT_EQ(w.versions.size(), 2u);
+}
+
+TEST(ChunkValidationTest, NamesTheBrokenField) {
+  const HubOptions o = Options();
+  v1::Lease lease;
+  lease.set_num_envs(2);
+  const ChunkSpec spec{4, 2, o.obs_dim, o.gru_hidden};
+  CROWDRL_EXPECT_OK(ValidateChunkTensors(Chunk(o, lease, 0, 0), spec));
+  auto message = [&](const v1::TrajectoryChunk& c) {
+    return std::string(ValidateChunkTensors(c, spec).message());
+  };
+  v1::TrajectoryChunk c = Chunk(o, lease, 0, 0);
+  c.mutable_actions()->set_dtype(v1::Tensor::DTYPE_INT64);
+  EXPECT_EQ(message(c), "actions: dtype DTYPE_INT64, expected DTYPE_FLOAT32");
+  c = Chunk(o, lease, 0, 0);
+  c.mutable_rewards()->set_shape(0, 5);
+  EXPECT_EQ(message(c), "rewards: shape [5, 2], expected [4, 2]");
+  c = Chunk(o, lease, 0, 0);
+  c.mutable_initial_hidden()->mutable_data()->pop_back();
+  EXPECT_EQ(message(c), "initial_hidden: 39 bytes, expected 40 for shape [2, 5]");
+  c = Chunk(o, lease, 0, 0);
+  std::vector<float> v = DecodeFloats(c.values());
+  v[5] = INFINITY;
+  EncodeFloatTensor(v.data(), {4, 2}, c.mutable_values());
+  EXPECT_EQ(message(c), "values: element 5 is not finite (inf)");
+  c = Chunk(o, lease, 0, 0);
+  std::vector<float> d = DecodeFloats(c.dones());
+  d[0] = 0.5f;
+  EncodeFloatTensor(d.data(), {4, 2}, c.mutable_dones());
+  EXPECT_EQ(message(c), "dones: element 0 is 0.5, expected 0 or 1");
+  c = Chunk(o, lease, 0, 0);
+  c.add_episodes()->set_steps(3);  // kind unset
+  EXPECT_EQ(message(c), "episodes[0]: kind unset, steps < 1 or a value not finite");
+  c = Chunk(o, lease, 0, 0);
+  c.mutable_reward_terms()->set_pot(NAN);
+  EXPECT_EQ(message(c), "reward_terms: a sum is not finite");
+}
+
+}  // namespace
+}  // namespace crowdrl::learner
