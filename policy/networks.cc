@@ -6,6 +6,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "policy/small_bmm.h"
 
 namespace crowdrl::policy {
 namespace {
@@ -134,24 +135,22 @@ torch::Tensor ActorCriticImpl::EncodeHumans(const torch::Tensor& humans,
   const int64_t heads = dims_.attn_heads, d = dims_.attn_size / heads;
   const std::vector<torch::Tensor> w = in_proj_weight_.chunk(3, 0);
   const std::vector<torch::Tensor> bias = in_proj_bias_.chunk(3, 0);
-  // Heads are packed into one [heads*H, heads*H] product per sample and the
-  // cross-head blocks masked out: LibTorch's CPU bmm dispatches once per
-  // matrix, so `heads` times fewer (slightly larger) matrices are faster.
+  // [B * heads, H, d]: one small matrix per sample and head. SmallBmm runs
+  // them in one loop (LibTorch's CPU bmm dispatches per matrix).
   auto project = [&](torch::nn::Linear& pre, int i) {
     const torch::Tensor input = dims_.pre_qkv ? pre->forward(e) : e;
     return torch::nn::functional::linear(input, w[i], bias[i])
         .view({b, h, heads, d})
         .transpose(1, 2)
-        .reshape({b, heads * h, d});  // row = head * H + slot
+        .reshape({b * heads, h, d});
   };
   const torch::Tensor q = project(q_, 0), k = project(k_, 1), v = project(v_, 2);
-  const torch::Tensor head = torch::arange(heads, torch::kLong).repeat_interleave(h);
-  const torch::Tensor other_head = head.view({-1, 1}).ne(head.view({1, -1}));
-  const torch::Tensor hidden_key = mask.eq(0).repeat({1, heads}).view({b, 1, heads * h});
-  torch::Tensor scores = torch::bmm(q, k.transpose(1, 2)) / std::sqrt(static_cast<double>(d));
-  scores = scores.masked_fill(torch::logical_or(other_head.unsqueeze(0), hidden_key),
-                              -std::numeric_limits<float>::infinity());
-  const torch::Tensor z = torch::bmm(torch::softmax(scores, -1), v)  // [B, heads*H, d]
+  const torch::Tensor hidden_key =
+      mask.eq(0).view({b, 1, 1, h}).expand({b, heads, 1, h}).reshape({b * heads, 1, h});
+  torch::Tensor scores =
+      SmallBmm(q, k, /*transpose_b=*/true) * (1.0 / std::sqrt(static_cast<double>(d)));
+  scores = scores.masked_fill(hidden_key, -std::numeric_limits<float>::infinity());
+  const torch::Tensor z = SmallBmm(torch::softmax(scores, -1), v)  // [B * heads, H, d]
                               .view({b, heads, h, d})
                               .transpose(1, 2)
                               .reshape({b, h, -1});
@@ -218,11 +217,15 @@ torch::Tensor RunGru(torch::nn::GRUCell& cell, const torch::Tensor& x,
   torch::Tensor hx = h0;
   std::vector<torch::Tensor> outputs;
   outputs.reserve(steps);
+  // unbind (not gi[t]): its backward stacks the step gradients once, where
+  // each select's backward would write a zero tensor of all T steps.
+  const std::vector<torch::Tensor> gi_steps = gi.unbind(0);
+  const std::vector<torch::Tensor> keep_steps = keep.unbind(0);
   for (int64_t t = 0; t < steps; ++t) {
-    const torch::Tensor h = hx * keep[t];
+    const torch::Tensor h = hx * keep_steps[t];
     const torch::Tensor gh = torch::nn::functional::linear(h, cell->weight_hh, cell->bias_hh);
     // chunk (not slice): its backward assembles the gradient in one cat.
-    const std::vector<torch::Tensor> i_rzn = gi[t].chunk(3, 1);
+    const std::vector<torch::Tensor> i_rzn = gi_steps[t].chunk(3, 1);
     const std::vector<torch::Tensor> h_rzn = gh.chunk(3, 1);
     const torch::Tensor r = torch::sigmoid(i_rzn[0] + h_rzn[0]);
     const torch::Tensor z = torch::sigmoid(i_rzn[1] + h_rzn[1]);

@@ -2,6 +2,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -149,11 +150,23 @@ TEST(CrowdrlCliTest, HelpListsEachCommandsFlags) {
 
 TEST(CrowdrlCliTest, EveryCommandAndFlagIsDocumentedInCliMd) {
   const std::string doc = testing::ReadFileOrDie(testing::SourcePath("docs/cli.md"));
-  for (const std::vector<std::string>& command :
-       std::vector<std::vector<std::string>>{{"sim", "scenario"}, {"sim", "rollout"},
-                                             {"sim", "orca"}, {"eval"},
-                                             {"bench", "env"}, {"bench", "learner"},
-                                             {"config"}}) {
+  // Every command `crowdrl --help` lists.
+  const CommandResult overview = RunCrowdrl({"--help"});
+  ASSERT_EQ(overview.exit_code, 0);
+  std::vector<std::vector<std::string>> commands;
+  bool in_list = false;
+  for (absl::string_view line : absl::StrSplit(overview.out, '\n')) {
+    if (line == "Commands:") {
+      in_list = true;
+    } else if (in_list && absl::StartsWith(line, "  ") && line.size() > 17) {
+      commands.push_back(
+          absl::StrSplit(absl::StripAsciiWhitespace(line.substr(2, 14)), ' '));
+    } else if (in_list && line.empty() && !commands.empty()) {
+      break;
+    }
+  }
+  EXPECT_GE(commands.size(), 11u) << overview.out;
+  for (const std::vector<std::string>& command : commands) {
     std::string name = absl::StrJoin(command, " ");
     EXPECT_NE(doc.find("## `crowdrl " + name + "`"), std::string::npos) << name;
     std::vector<std::string> args = command;
