@@ -124,22 +124,34 @@ ActorCriticImpl::ActorCriticImpl(const NetworkDims& d) : dims_(d) {
   log_std_ = register_parameter("log_std", torch::full({2}, d.init_log_std));
 }
 
-torch::Tensor ActorCriticImpl::EncodeHumans(const torch::Tensor& humans,
-                                            const torch::Tensor& mask) {
-  if (dims_.attn_size == 0) return spatial_linear_->forward(humans);
+ActorCriticImpl::PackedHumans ActorCriticImpl::EncodeHumans(const torch::Tensor& humans,
+                                                            const torch::Tensor& mask) {
+  // Hidden slots contribute exactly nothing (their keys are masked, their
+  // robot-human attention weight is 0), so the per-slot layers run on the
+  // taking-part slots only, packed; only the self-attention itself needs the
+  // padded [B, H] layout (hidden slots there are zeros and never keys).
+  const int64_t b = humans.size(0), h = humans.size(1);
+  PackedHumans out;
+  out.index = mask.reshape({b * h}).nonzero().squeeze(1);
+  out.sample = torch::div(out.index, h, "floor");
+  const torch::Tensor slots = humans.reshape({b * h, -1}).index_select(0, out.index);  // [N, S]
+  if (dims_.attn_size == 0) {
+    out.features = spatial_linear_->forward(slots);
+    return out;
+  }
   // CrowdNav++: q/k/v linears, then torch.nn.MultiheadAttention (its own
   // input projection, scaled dot products per head, key padding mask, output
-  // projection), written out here on batch-first tensors.
-  const torch::Tensor e = human_embed_->forward(humans);  // [B, H, A]
-  const int64_t b = e.size(0), h = e.size(1);
+  // projection), written out here.
+  const torch::Tensor e = human_embed_->forward(slots);  // [N, A]
   const int64_t heads = dims_.attn_heads, d = dims_.attn_size / heads;
   const std::vector<torch::Tensor> w = in_proj_weight_.chunk(3, 0);
   const std::vector<torch::Tensor> bias = in_proj_bias_.chunk(3, 0);
+  const torch::Tensor zeros = torch::zeros({b * h, dims_.attn_size}, e.options());
   // [B * heads, H, d]: one small matrix per sample and head. SmallBmm runs
   // them in one loop (LibTorch's CPU bmm dispatches per matrix).
   auto project = [&](torch::nn::Linear& pre, int i) {
     const torch::Tensor input = dims_.pre_qkv ? pre->forward(e) : e;
-    return torch::nn::functional::linear(input, w[i], bias[i])
+    return zeros.index_copy(0, out.index, torch::nn::functional::linear(input, w[i], bias[i]))
         .view({b, h, heads, d})
         .transpose(1, 2)
         .reshape({b * heads, h, d});
@@ -153,8 +165,10 @@ torch::Tensor ActorCriticImpl::EncodeHumans(const torch::Tensor& humans,
   const torch::Tensor z = SmallBmm(torch::softmax(scores, -1), v)  // [B * heads, H, d]
                               .view({b, heads, h, d})
                               .transpose(1, 2)
-                              .reshape({b, h, -1});
-  return spatial_linear_->forward(out_proj_->forward(z));
+                              .reshape({b * h, -1})
+                              .index_select(0, out.index);  // [N, A]
+  out.features = spatial_linear_->forward(out_proj_->forward(z));
+  return out;
 }
 
 ActorCriticOutput ActorCriticImpl::Forward(const torch::Tensor& obs,
@@ -179,16 +193,19 @@ ActorCriticOutput ActorCriticImpl::Forward(const torch::Tensor& obs,
     // temperature below still uses all H slots, as CrowdNav++.
     const int64_t used = full_mask.amax(0).nonzero().max().item<int64_t>() + 1;
     const torch::Tensor mask = full_mask.slice(1, 0, used);
-    const torch::Tensor humans =
-        EncodeHumans(view.humans.slice(1, 0, used), mask);  // [TB, used, F]
-    const torch::Tensor query = rh_query_->forward(robot).unsqueeze(1);
-    const torch::Tensor keys = rh_key_->forward(humans);
+    const PackedHumans humans = EncodeHumans(view.humans.slice(1, 0, used), mask);
+    const torch::Tensor keys = rh_key_->forward(humans.features);                  // [N, K]
+    const torch::Tensor query = rh_query_->forward(robot).index_select(0, humans.sample);
     // CrowdNav++ scales the dot products by H / sqrt(K).
     const double temperature = static_cast<double>(h) / std::sqrt(dims_.rh_key);
-    torch::Tensor score = (keys * query).sum(-1) * temperature;
-    score = score.masked_fill(mask.eq(0), -1e9);
-    const torch::Tensor weights = torch::softmax(score, -1);
-    attended = (weights.unsqueeze(-1) * humans).sum(1);
+    const torch::Tensor score =
+        torch::full({robot.size(0) * used}, -1e9, keys.options())
+            .index_copy(0, humans.index, (keys * query).sum(-1) * temperature)
+            .view({robot.size(0), used});
+    const torch::Tensor weights =
+        torch::softmax(score, -1).reshape({-1}).index_select(0, humans.index);  // [N]
+    attended = torch::zeros({robot.size(0), dims_.human_feature}, keys.options())
+                   .index_add(0, humans.sample, weights.unsqueeze(1) * humans.features);
   }
 
   const torch::Tensor x = torch::cat({torch::relu(robot_node_->forward(robot)),

@@ -89,8 +89,15 @@ class ActorCriticImpl : public torch::nn::Module {
   int64_t ParameterCount() const;
 
  private:
-  // humans [B, H', S], mask [B, H'] -> human features [B, H', F].
-  torch::Tensor EncodeHumans(const torch::Tensor& humans, const torch::Tensor& mask);
+  // humans [B, H', S], mask [B, H'] (1 = takes part) -> packed features.
+  // The slots that take part (visible, or the dummy slot 0), packed: their
+  // flat indices into [B * H] and the features [N, F] of each.
+  struct PackedHumans {
+    torch::Tensor index;     // [N] long, row-major into [B, H]
+    torch::Tensor sample;    // [N] long, index / H
+    torch::Tensor features;  // [N, F]
+  };
+  PackedHumans EncodeHumans(const torch::Tensor& humans, const torch::Tensor& mask);
 
   NetworkDims dims_;
   torch::nn::Sequential robot_linear_{nullptr};

@@ -2,6 +2,8 @@
 // of human slots.
 #include "policy/networks.h"
 
+#include <set>
+
 #include "common/config.h"
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
@@ -73,6 +75,36 @@ TEST(NetworksTest, ChangingAMaskedSlotDoesNotChangeTheOutput) {
     torch::Tensor visible_changed = obs.clone();
     visible_changed.slice(1, 9, 11).add_(0.5f);
     EXPECT_FALSE(torch::equal(a.mean, (*net)->Forward(visible_changed, hidden, starts).mean));
+  }
+}
+
+// Rows with different visible counts batched together (one packing, one
+// slot truncation) give what each row gives alone: the packed encoder keeps
+// every slot with its own sample.
+TEST(NetworksTest, BatchedForwardMatchesOneRowAtATime) {
+  for (const char* kind : {"lite", "crowdnav", "dsrnn"}) {
+    SCOPED_TRACE(kind);
+    const v1::RunConfig config = Config({std::string("policy.kind=") + kind});
+    auto net = MakeNetwork(config);
+    ASSERT_TRUE(net.ok());
+    // Rows of two episodes: visible counts differ across rows.
+    const torch::Tensor obs =
+        torch::cat({Observations(config, 1425, 4), Observations(config, 1430, 4)});
+    const int64_t n = obs.size(0);
+    const torch::Tensor hidden = torch::randn({n, (*net)->dims().gru_hidden});
+    const torch::Tensor starts = torch::zeros({n});
+    const ActorCriticOutput all = (*net)->Forward(obs, hidden, starts);
+    std::set<float> visible_counts;
+    for (int64_t r = 0; r < n; ++r) {
+      visible_counts.insert(obs[r][obs.size(1) - 1].item<float>());
+      const ActorCriticOutput one =
+          (*net)->Forward(obs.slice(0, r, r + 1), hidden.slice(0, r, r + 1),
+                          starts.slice(0, r, r + 1));
+      EXPECT_TRUE(torch::allclose(all.mean[r], one.mean[0], 1e-5, 1e-6)) << "row " << r;
+      EXPECT_TRUE(torch::allclose(all.value[r], one.value[0], 1e-5, 1e-6)) << "row " << r;
+      EXPECT_TRUE(torch::allclose(all.hidden[r], one.hidden[0], 1e-5, 1e-6)) << "row " << r;
+    }
+    EXPECT_GE(visible_counts.size(), 2u) << "the rows should differ in visible humans";
   }
 }
 
