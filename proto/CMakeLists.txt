@@ -1,6 +1,7 @@
 # crowdrl.v1 messages (config) and the actor-learner service (gRPC).
 find_package(gRPC CONFIG REQUIRED)
-add_library(crowdrl_proto crowdrl/v1/config.proto crowdrl/v1/learner.proto)
+add_library(crowdrl_proto crowdrl/v1/config.proto crowdrl/v1/learner.proto
+            grpc/health/v1/health.proto)
 add_library(crowdrl::proto ALIAS crowdrl_proto)
 protobuf_generate(TARGET crowdrl_proto LANGUAGE cpp
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}

@@ -14,6 +14,7 @@
 #include "common/protocol.h"
 #include "common/tensor_codec.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
 #include "tests/integration/run_files.h"
@@ -160,6 +161,26 @@ TEST(DistributedTest, AsyncDropsStaleChunkAndRejectsMalformedOnes) {
   std::string address = ReadFileOrDie(dir + "/learner.address");
   address.erase(address.find_last_not_of("\n") + 1);
   auto actor = ChildProcess::Start({"actor", "--learner=" + address}, dir + "/actor.log");
+
+  // The standard health service answers for the server and the Learner service.
+  {
+    auto health = grpc::health::v1::Health::NewStub(
+        grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
+    for (const std::string service : {"", "crowdrl.v1.Learner", "no.such.Service"}) {
+      grpc::ClientContext context;
+      context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+      grpc::health::v1::HealthCheckRequest request;
+      request.set_service(service);
+      grpc::health::v1::HealthCheckResponse response;
+      const grpc::Status status = health->Check(&context, request, &response);
+      if (service == "no.such.Service") {
+        EXPECT_EQ(status.error_code(), grpc::StatusCode::NOT_FOUND);
+      } else {
+        ASSERT_TRUE(status.ok()) << service << ": " << status.error_message();
+        EXPECT_EQ(response.status(), grpc::health::v1::HealthCheckResponse::SERVING) << service;
+      }
+    }
+  }
 
   HandClient client(address);
   v1::Lease lease;
