@@ -21,6 +21,7 @@
 #include "common/protocol.h"
 #include "common/status_macros.h"
 #include "common/signals.h"
+#include "common/stopwatch.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
 #include "env/env_batch.h"
 #include "env/seeds.h"
@@ -32,11 +33,7 @@
 namespace crowdrl::actor {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using Clock = SteadyClock;
 
 std::string GenerateActorId() {
   char host[256] = "host";
@@ -96,7 +93,7 @@ class Actor::Impl {
   }
   bool ShouldStop() const {
     return StopRequested() ||
-           (options_.max_seconds > 0 && Since(start_) > options_.max_seconds);
+           (options_.max_seconds > 0 && SecondsSince(start_) > options_.max_seconds);
   }
   absl::Status WriteSummary() const;
 
@@ -367,7 +364,7 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
                (mailbox_.version >= 0 && (!sync || mailbox_.version > last_sent_version));
       };
       const Clock::time_point wait_start = Clock::now();
-      while (!have_work() && Since(wait_start) < rpc_timeout && !ShouldStop()) {
+      while (!have_work() && SecondsSince(wait_start) < rpc_timeout && !ShouldStop()) {
         mailbox_.cv.wait_for(lock, std::chrono::milliseconds(100));
       }
       if (mailbox_.done) {
@@ -471,7 +468,7 @@ absl::Status Actor::Impl::Run() {
     const double delay = base * std::uniform_real_distribution<double>(0.5, 1.0)(jitter_rng);
     Log(options_.actor_id, absl::StrFormat("%s; reconnecting in %.2f s", why, delay));
     const Clock::time_point wait_start = Clock::now();
-    while (Since(wait_start) < delay && !ShouldStop()) {
+    while (SecondsSince(wait_start) < delay && !ShouldStop()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     if (ShouldStop()) break;

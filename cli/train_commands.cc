@@ -33,6 +33,7 @@
 #include "common/files.h"
 #include "common/json_writer.h"
 #include "common/signals.h"
+#include "common/stopwatch.h"
 #include "common/status_macros.h"
 #include "learner/checkpoint.h"
 #include "learner/learner.h"
@@ -42,11 +43,7 @@ extern char** environ;
 namespace crowdrl::cli {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using Clock = SteadyClock;
 
 std::string SelfExe() {
   std::error_code ec;
@@ -90,7 +87,7 @@ std::function<void(const learner::LearnerProgress&)> ProgressPrinter(const std::
                                                                      double interval_s) {
   auto last = std::make_shared<std::optional<Clock::time_point>>();
   return [prefix, interval_s, last](const learner::LearnerProgress& p) {
-    if (last->has_value() && Since(**last) < interval_s) return;
+    if (last->has_value() && SecondsSince(**last) < interval_s) return;
     *last = Clock::now();
     std::fprintf(stderr, "%s: %s\n", prefix.c_str(), ProgressLine(p).c_str());
   };
@@ -163,13 +160,13 @@ class LocalLauncher {
         }
       }
       if (!alive) break;
-      if (!termed && Since(start) > grace_s) {
+      if (!termed && SecondsSince(start) > grace_s) {
         for (ActorProcess& p : processes_) {
           if (p.pid > 0) kill(p.pid, SIGTERM);
         }
         termed = true;
       }
-      if (Since(start) > grace_s + 10.0) {
+      if (SecondsSince(start) > grace_s + 10.0) {
         for (ActorProcess& p : processes_) {
           if (p.pid > 0) kill(p.pid, SIGKILL);
         }
@@ -362,7 +359,7 @@ absl::Status RunTrain(const CommandContext& context) {
   CROWDRL_ASSIGN_OR_RETURN(const LocalRunResult result,
                            RunLocal(config, run_dir, actors, absl::GetFlag(FLAGS_resume),
                                     "crowdrl train", 2.0));
-  const double train_s = Since(start);
+  const double train_s = SecondsSince(start);
   if (StopRequested()) {
     std::fprintf(stderr, "crowdrl train: stopped; continue with --resume --run_dir=%s\n",
                  run_dir.c_str());
@@ -376,7 +373,7 @@ absl::Status RunTrain(const CommandContext& context) {
   std::fprintf(stderr,
                "crowdrl train: done in %s (training %s, %d actor restarts). Run directory %s: "
                "config.textproto, curves.csv, checkpoints/, logs/, summary.json%s\n",
-               Duration(Since(start)).c_str(), Duration(train_s).c_str(),
+               Duration(SecondsSince(start)).c_str(), Duration(train_s).c_str(),
                result.actor_restarts, run_dir.c_str(),
                absl::GetFlag(FLAGS_skip_eval) ? "" : ", eval.json");
   return absl::OkStatus();
@@ -454,7 +451,7 @@ absl::Status RunBenchTrain(const CommandContext& context) {
     CROWDRL_ASSIGN_OR_RETURN(LocalRunResult result,
                              RunLocal(config, run_dir, actors, false,
                                       absl::StrCat("crowdrl bench train (", mode, ")"), 5.0));
-    rows.push_back(Row{mode, result, Since(start), config.distributed().envs_per_actor()});
+    rows.push_back(Row{mode, result, SecondsSince(start), config.distributed().envs_per_actor()});
     if (StopRequested()) break;
   }
   std::error_code ec;

@@ -14,6 +14,7 @@
 #include "common/json_writer.h"
 #include "common/signals.h"
 #include "common/status_macros.h"
+#include "common/stopwatch.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
 #include "policy/chunk_codec.h"
@@ -32,7 +33,7 @@ constexpr char kCurvesHeader[] =
     "mean_policy_lag,episodes,mean_return,success_rate,collision_rate,timeout_rate,"
     "dropped_chunks";
 
-double Since(Clock::time_point t) {
+double SecondsSince(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
@@ -272,7 +273,7 @@ absl::Status Learner::Update() {
   LearnerProgress p;
   p.counters = counters_;
   p.budget_env_steps = config_.ppo().total_env_steps();
-  p.wall_s = Since(start_);
+  p.wall_s = SecondsSince(start_);
   p.env_steps_per_s = (counters_.env_steps - start_env_steps_) / std::max(1e-9, p.wall_s);
   double returns = 0.0;
   int successes = 0;
@@ -307,7 +308,7 @@ absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::Episo
   const double nan = std::nan("");
   int64_t dropped = 0;
   for (const auto& [reason, count] : dropped_) dropped += count;
-  const double wall = Since(start_);
+  const double wall = SecondsSince(start_);
   const std::string row = absl::StrCat(
       counters_.updates, ",", counters_.policy_version, ",", counters_.env_steps, ",",
       Num(wall), ",", Num((counters_.env_steps - start_env_steps_) / std::max(1e-9, wall)), ",",
@@ -365,7 +366,7 @@ absl::Status Learner::Run() {
         checkpointed_at = counters_.updates;
       }
     }
-    if (every_s > 0 && Since(last_checkpoint_time_) > every_s &&
+    if (every_s > 0 && SecondsSince(last_checkpoint_time_) > every_s &&
         checkpointed_at != counters_.updates) {
       status = WriteCheckpoint();
       if (!status.ok()) break;
@@ -382,7 +383,7 @@ absl::Status Learner::Run() {
     for (const QueuedChunk& q : hub_->Drain()) {
       Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition), "training_done", 0);
     }
-    if (hub_->counters().open_streams == 0 || Since(drain_start) > options_.drain_s) break;
+    if (hub_->counters().open_streams == 0 || SecondsSince(drain_start) > options_.drain_s) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   server_->Shutdown(1.0);
@@ -397,7 +398,7 @@ LearnerProgress Learner::progress() const {
 
 absl::Status Learner::WriteSummary(const absl::Status& run_status) {
   const HubCounters hub = hub_->counters();
-  const double wall = Since(start_);
+  const double wall = SecondsSince(start_);
   JsonWriter json;
   json.BeginObject()
       .Field("status", run_status.ok() ? std::string("ok") : run_status.ToString())

@@ -5,15 +5,12 @@
 #include <chrono>
 
 #include "policy/policy.h"
+#include "common/stopwatch.h"
 
 namespace crowdrl::policy {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using Clock = SteadyClock;
 
 }  // namespace
 
@@ -75,7 +72,7 @@ RolloutBatch RolloutCollector::Collect(ActorCritic& net, int64_t steps, RolloutI
     Clock::time_point tick = Clock::now();
     const ActResult r = Act(net, b.obs[t], hidden_, starts_, /*deterministic=*/false,
                             &generator_);
-    info->inference_seconds += Since(tick);
+    info->inference_seconds += SecondsSince(tick);
     hidden_ = r.hidden;
     b.actions[t].copy_(r.action);
     b.log_probs[t].copy_(r.log_prob);
@@ -87,7 +84,7 @@ RolloutBatch RolloutCollector::Collect(ActorCritic& net, int64_t steps, RolloutI
     }
     tick = Clock::now();
     envs_->Step(actions.data());
-    info->env_seconds += Since(tick);
+    info->env_seconds += SecondsSince(tick);
     const torch::Tensor rewards_t = b.rewards[t], dones_t = b.dones[t];
     auto rewards = rewards_t.accessor<float, 1>();
     auto dones = dones_t.accessor<float, 1>();
@@ -106,7 +103,7 @@ RolloutBatch RolloutCollector::Collect(ActorCritic& net, int64_t steps, RolloutI
   const Clock::time_point tick = Clock::now();
   b.bootstrap_value =
       Act(net, b.bootstrap_obs, hidden_, starts_, /*deterministic=*/true, nullptr).value;
-  info->inference_seconds += Since(tick);
+  info->inference_seconds += SecondsSince(tick);
   std::vector<env::EpisodeSummary> finished = envs_->TakeFinished();
   info->finished.insert(info->finished.end(), finished.begin(), finished.end());
   return b;
