@@ -18,6 +18,7 @@
 #include "common/config.h"
 #include "common/files.h"
 #include "common/json_writer.h"
+#include "common/metrics.h"
 #include "common/protocol.h"
 #include "common/status_macros.h"
 #include "common/signals.h"
@@ -65,6 +66,90 @@ struct Pending {
 
 enum class SessionEnd { kTrainingDone, kStop, kBroken };
 
+// The actor's Prometheus metrics (README "Monitoring"); updated once per
+// chunk, per ack and per session.
+struct ActorMetrics {
+  explicit ActorMetrics(prometheus::Registry& r)
+      : env_steps(AddCounter(r, "crowdrl_actor_env_steps_total", "Env steps stepped")),
+        env_step_duration(AddHistogram(
+            r, "crowdrl_actor_env_step_duration_seconds",
+            "Wall time of one step of all K envs",
+            {0.0001, 0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05})),
+        inference_duration(AddHistogram(
+            r, "crowdrl_actor_inference_duration_seconds",
+            "Wall time of one batched policy inference for K envs",
+            {0.0001, 0.0002, 0.0005, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05})),
+        policy_version(AddGauge(r, "crowdrl_actor_policy_version",
+                                "Version of the weights acting")),
+        reconnects(AddCounter(r, "crowdrl_actor_reconnects_total",
+                              "Sessions after the first (re-registrations)")),
+        chunks_sent(AddCounter(r, "crowdrl_actor_chunks_sent_total", "Chunks sent the first time")),
+        chunks_resent(AddCounter(r, "crowdrl_actor_chunks_resent_total",
+                                 "Chunks sent again after a reconnect")),
+        chunks_accepted(AddCounter(r, "crowdrl_actor_chunks_accepted_total",
+                                   "Chunks the learner used for training")),
+        chunks_lost_family(prometheus::BuildCounter()
+                               .Name("crowdrl_actor_chunks_lost_total")
+                               .Help("Chunks refused or undeliverable, by reason")
+                               .Register(r)),
+        risk_mean(AddGauge(r, "crowdrl_actor_risk_mean",
+                           "Mean risk field C(sigma) per env step over the last chunk")) {
+    auto& episodes_family = prometheus::BuildCounter()
+                                .Name("crowdrl_actor_episodes_total")
+                                .Help("Finished episodes, by outcome")
+                                .Register(r);
+    for (const char* outcome : {"reach_goal", "collision", "timeout"}) {
+      episodes[outcome] = &episodes_family.Add({{"outcome", outcome}});
+    }
+    auto& terms = prometheus::BuildGauge()
+                      .Name("crowdrl_actor_reward_by_term")
+                      .Help("Running sum of each reward term over all env steps (reward units)")
+                      .Register(r);
+    for (const char* term : {"goal", "collision", "timeout", "disc", "pred", "pot"}) {
+      reward_terms[term] = &terms.Add({{"term", term}});
+    }
+    // Exported at 0 from the start, so rates and alerts see every reason.
+    for (const char* reason :
+         {"stale_version", "surplus", "training_done", "invalid_tensor", "unknown_lease",
+          "slot_mismatch", "future_version", "queue_full", "undeliverable",
+          "unacknowledged_at_exit", "refused"}) {
+      Lost(reason);
+    }
+  }
+  prometheus::Counter& Lost(const std::string& reason) {
+    auto it = chunks_lost.find(reason);
+    if (it == chunks_lost.end()) {
+      it = chunks_lost.emplace(reason, &chunks_lost_family.Add({{"reason", reason}})).first;
+    }
+    return *it->second;
+  }
+
+  prometheus::Counter& env_steps;
+  prometheus::Histogram& env_step_duration;
+  prometheus::Histogram& inference_duration;
+  prometheus::Gauge& policy_version;
+  prometheus::Counter& reconnects;
+  prometheus::Counter& chunks_sent;
+  prometheus::Counter& chunks_resent;
+  prometheus::Counter& chunks_accepted;
+  prometheus::Family<prometheus::Counter>& chunks_lost_family;
+  std::map<std::string, prometheus::Counter*> chunks_lost;  // guarded by Impl::mu_
+  prometheus::Gauge& risk_mean;
+  std::map<std::string, prometheus::Counter*> episodes;
+  std::map<std::string, prometheus::Gauge*> reward_terms;
+};
+
+const char* OutcomeLabel(v1::EpisodeOutcome::Kind kind) {
+  switch (kind) {
+    case v1::EpisodeOutcome::KIND_REACH_GOAL:
+      return "reach_goal";
+    case v1::EpisodeOutcome::KIND_COLLISION:
+      return "collision";
+    default:
+      return "timeout";
+  }
+}
+
 }  // namespace
 
 class Actor::Impl {
@@ -87,9 +172,11 @@ class Actor::Impl {
   // Writes one chunk when a credit is free; false when the stream broke.
   bool Send(grpc::ClientReaderWriter<v1::TrajectoryChunk, v1::ChunkAck>* stream,
             const v1::TrajectoryChunk& chunk, double timeout_s);
+  // Needs mu_.
   void CountLost(const std::string& reason) {
     stats_.chunks_lost += 1;
     stats_.lost_by_reason[reason] += 1;
+    if (metrics_ != nullptr) metrics_->Lost(reason).Increment();
   }
   bool ShouldStop() const {
     return StopRequested() ||
@@ -117,9 +204,22 @@ class Actor::Impl {
   int credits_ = 1;
   bool stream_broken_ = false;
   bool progressed_ = false;  // an accepted ack in this session
+  // Sync: the sequence of the last chunk whose ack asked for another one.
+  std::atomic<int64_t> more_wanted_sequence_{-1};
   ActorStats stats_;
 
   Mailbox mailbox_;
+  std::unique_ptr<MetricsServer> metrics_server_;
+  std::unique_ptr<ActorMetrics> metrics_;
+
+ public:
+  absl::StatusOr<std::string> StartMetrics() {
+    if (metrics_server_ == nullptr && !options_.metrics_address.empty()) {
+      CROWDRL_ASSIGN_OR_RETURN(metrics_server_, MetricsServer::Start(options_.metrics_address));
+      metrics_ = std::make_unique<ActorMetrics>(metrics_server_->registry());
+    }
+    return metrics_server_ != nullptr ? metrics_server_->address() : std::string();
+  }
 };
 
 absl::Status Actor::Impl::SetUpLease(const v1::Lease& lease) {
@@ -209,8 +309,14 @@ void Actor::Impl::ReadAcks(grpc::ClientReaderWriter<v1::TrajectoryChunk, v1::Chu
       break;
     }
     credits_ = std::max(1, ack.credits());
+    if (ack.send_more()) {
+      more_wanted_sequence_ = ack.sequence();
+      std::lock_guard<std::mutex> mailbox_lock(mailbox_.mu);
+      mailbox_.cv.notify_all();
+    }
     if (ack.accepted()) {
       stats_.chunks_accepted += 1;
+      if (metrics_ != nullptr) metrics_->chunks_accepted.Increment();
       stats_.accepted_env_steps += ack.env_steps();
       progressed_ = true;
     } else if (ack.code() == static_cast<int>(grpc::StatusCode::ALREADY_EXISTS)) {
@@ -292,7 +398,10 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stats_.sessions += 1;
-    if (stats_.sessions > 1) stats_.reconnects += 1;
+    if (stats_.sessions > 1) {
+      stats_.reconnects += 1;
+      if (metrics_ != nullptr) metrics_->reconnects.Increment();
+    }
     in_flight_ = 0;
     credits_ = config_.distributed().credits();
     stream_broken_ = false;
@@ -338,6 +447,7 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
       ++it;
     }
     stats_.chunks_resent += static_cast<int64_t>(resend.size());
+    if (metrics_ != nullptr) metrics_->chunks_resent.Increment(static_cast<double>(resend.size()));
   }
   for (const v1::TrajectoryChunk& c : resend) {
     if (!Send(stream.get(), c, rpc_timeout)) {
@@ -348,6 +458,7 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
   }
 
   int64_t last_sent_version = -1;
+  int64_t last_sent_sequence = -1;
   while (!broken) {
     if (ShouldStop()) {
       end = SessionEnd::kStop;
@@ -361,7 +472,9 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
       std::unique_lock<std::mutex> lock(mailbox_.mu);
       const auto have_work = [&] {
         return mailbox_.done || mailbox_.broken ||
-               (mailbox_.version >= 0 && (!sync || mailbox_.version > last_sent_version));
+               (mailbox_.version >= 0 &&
+                (!sync || mailbox_.version > last_sent_version ||
+                 (last_sent_sequence >= 0 && more_wanted_sequence_ == last_sent_sequence)));
       };
       const Clock::time_point wait_start = Clock::now();
       while (!have_work() && SecondsSince(wait_start) < rpc_timeout && !ShouldStop()) {
@@ -393,6 +506,7 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
         break;
       }
       net_version_ = version;
+      if (metrics_ != nullptr) metrics_->policy_version.Set(static_cast<double>(version));
       std::lock_guard<std::mutex> lock(mu_);
       stats_.weight_updates += 1;
       stats_.last_version = version;
@@ -404,6 +518,24 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
     chunk.set_lease_id(lease.lease_id());
     chunk.set_sequence(next_sequence_++);
     chunk.set_policy_version(net_version_);
+    if (metrics_ != nullptr) {
+      ActorMetrics& m = *metrics_;
+      m.env_steps.Increment(static_cast<double>(batch.steps() * batch.envs()));
+      for (double s : info.env_step_seconds) m.env_step_duration.Observe(s);
+      for (double s : info.inference_call_seconds) m.inference_duration.Observe(s);
+      for (const v1::EpisodeOutcome& e : chunk.episodes()) {
+        m.episodes[OutcomeLabel(e.kind())]->Increment();
+      }
+      const env::RewardTerms& t = info.term_sums;
+      m.reward_terms["goal"]->Increment(t.goal);
+      m.reward_terms["collision"]->Increment(t.collision);
+      m.reward_terms["timeout"]->Increment(t.timeout);
+      m.reward_terms["disc"]->Increment(t.disc);
+      m.reward_terms["pred"]->Increment(t.pred);
+      m.reward_terms["pot"]->Increment(t.pot);
+      m.risk_mean.Set(info.risk_sum / static_cast<double>(batch.steps() * batch.envs()));
+      m.chunks_sent.Increment();
+    }
     {
       std::lock_guard<std::mutex> lock(mu_);
       stats_.env_steps += batch.steps() * batch.envs();
@@ -416,6 +548,7 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
       break;
     }
     last_sent_version = net_version_;
+    last_sent_sequence = chunk.sequence();
   }
 
   // Tear down: a finished run closes the stream politely (its last acks
@@ -441,6 +574,10 @@ absl::Status Actor::Impl::Run() {
   }
   torch::set_num_threads(1);
   InstallStopSignalHandlers();
+  CROWDRL_ASSIGN_OR_RETURN(const std::string metrics_address, StartMetrics());
+  if (!metrics_address.empty()) {
+    Log(options_.actor_id, absl::StrCat("metrics on http://", metrics_address, "/metrics"));
+  }
   v1::RunConfig defaults;
   CROWDRL_ASSIGN_OR_RETURN(defaults, LoadRunConfig("", {}));
   std::mt19937_64 jitter_rng(std::random_device{}());
@@ -519,5 +656,6 @@ Actor::Actor(ActorOptions options) : impl_(std::make_unique<Impl>(std::move(opti
 Actor::~Actor() = default;
 absl::Status Actor::Run() { return impl_->Run(); }
 ActorStats Actor::stats() const { return impl_->stats(); }
+absl::StatusOr<std::string> Actor::StartMetrics() { return impl_->StartMetrics(); }
 
 }  // namespace crowdrl::actor

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 
 namespace crowdrl::actor {
 
@@ -30,6 +31,8 @@ struct ActorOptions {
   std::string summary_path;     // JSON counters at exit (optional)
   // Stop after this many seconds even if the run goes on (0 = never).
   double max_seconds = 0.0;
+  // HOST:PORT of the Prometheus endpoint (port 0: any free one); empty: none.
+  std::string metrics_address;
 };
 
 struct ActorStats {
@@ -59,6 +62,9 @@ class Actor {
   // Errors only for bad options.
   absl::Status Run();
   ActorStats stats() const;
+  // Starts the metrics endpoint (Run() does it if not done); returns the
+  // HOST:PORT bound.
+  absl::StatusOr<std::string> StartMetrics();
 
  private:
   class Impl;

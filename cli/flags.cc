@@ -67,6 +67,12 @@ ABSL_FLAG(std::vector<std::string>, modes, std::vector<std::string>({"sync", "as
 ABSL_FLAG(int64_t, steps, 0,
           "Env-step budget per measurement (ppo.total_env_steps); 0 = 48000.");
 
+ABSL_FLAG(std::string, metrics_address, "127.0.0.1:0",
+          "HOST:PORT of this process's Prometheus /metrics endpoint; port 0 "
+          "picks a free port (printed at start); empty turns metrics off. "
+          "train: the learner's address; with a fixed port P the actors get "
+          "P+1, P+2, ...");
+
 namespace crowdrl::cli {
 
 absl::StatusOr<v1::RunConfig> LoadConfig(const CommandContext& context,

@@ -33,5 +33,6 @@ ABSL_DECLARE_FLAG(int32_t, torch_threads);
 ABSL_DECLARE_FLAG(bool, skip_eval);
 ABSL_DECLARE_FLAG(std::vector<std::string>, modes);
 ABSL_DECLARE_FLAG(int64_t, steps);
+ABSL_DECLARE_FLAG(std::string, metrics_address);
 
 #endif  // CROWDRL_CLI_FLAGS_H_

@@ -33,17 +33,18 @@ const std::vector<Command>& Commands() {
       {{"train"},
        "Train on this machine: one learner and --actors actor processes on "
        "loopback, then evaluate the final checkpoint.",
-       {"actors", "run_dir", "resume", "torch_threads", "skip_eval", "cases", "config"},
+       {"actors", "run_dir", "resume", "metrics_address", "torch_threads", "skip_eval", "cases",
+        "config"},
        RunTrain},
       {{"learner"},
        "Run the learner alone (gRPC server, PPO, checkpoints) for actors on "
        "other machines.",
-       {"listen", "run_dir", "resume", "torch_threads", "config"},
+       {"listen", "run_dir", "resume", "metrics_address", "torch_threads", "config"},
        RunLearner},
       {{"actor"},
        "Run one actor: register with the learner, step K envs, stream chunks; "
        "reconnects by itself.",
-       {"learner", "envs", "out"},
+       {"learner", "envs", "metrics_address", "out"},
        RunActor},
       {{"sim", "scenario"},
        "Print the initial state of one episode as JSON.",

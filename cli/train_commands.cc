@@ -1,6 +1,9 @@
 // crowdrl train / learner / actor / bench train: the distributed
 // actor-learner, run as one command on this machine or as separate parts.
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -25,6 +28,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/match.h"
+#include "absl/strings/numbers.h"
 #include "actor/actor.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
@@ -119,6 +124,8 @@ absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
 // One supervised actor process of a local run.
 struct ActorProcess {
   int index = 0;
+  std::string metrics_address;          // as configured (port 0: pick one)
+  std::string started_metrics_address;  // as passed to the running process
   pid_t pid = -1;
   int starts = 0;
   bool exited_ok = false;
@@ -126,9 +133,48 @@ struct ActorProcess {
 
 class LocalLauncher {
  public:
-  LocalLauncher(std::string run_dir, int port, int actors)
+  // metrics_address: the learner's; actors get the next ports (or port 0).
+  LocalLauncher(std::string run_dir, int port, int actors, const std::string& metrics_address)
       : run_dir_(std::move(run_dir)), port_(port), processes_(actors) {
-    for (int i = 0; i < actors; ++i) processes_[i].index = i;
+    for (int i = 0; i < actors; ++i) {
+      processes_[i].index = i;
+      processes_[i].metrics_address = ActorMetricsAddress(metrics_address, i);
+    }
+  }
+
+  // "" (off), HOST:0 (a free port, chosen at each start) or HOST:P+1+i.
+  static std::string ActorMetricsAddress(const std::string& learner_address, int i) {
+    if (learner_address.empty()) return "";
+    const size_t colon = learner_address.rfind(':');
+    int port = 0;
+    if (colon == std::string::npos ||
+        !absl::SimpleAtoi(learner_address.substr(colon + 1), &port) || port == 0) {
+      return colon == std::string::npos ? "" : learner_address.substr(0, colon) + ":0";
+    }
+    return absl::StrCat(learner_address.substr(0, colon), ":", port + 1 + i);
+  }
+  // HOST:0 -> HOST:<a port free right now>, so that it can be printed.
+  static std::string Concrete(const std::string& address) {
+    if (!absl::EndsWith(address, ":0")) return address;
+    const std::string host = address.substr(0, address.size() - 2);
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    socklen_t len = sizeof(addr);
+    int port = 0;
+    if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) == 1 &&
+        ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0 &&
+        ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) {
+      port = ntohs(addr.sin_port);
+    }
+    ::close(fd);
+    return absl::StrCat(host, ":", port);
+  }
+  // The addresses the actors were started with.
+  std::vector<std::string> ActorMetricsAddresses() const {
+    std::vector<std::string> out;
+    for (const ActorProcess& p : processes_) out.push_back(p.started_metrics_address);
+    return out;
   }
   ~LocalLauncher() { Stop(0.0); }
 
@@ -181,9 +227,11 @@ class LocalLauncher {
   absl::Status Spawn(ActorProcess& p) {
     const std::string exe = SelfExe();
     const std::string log = absl::StrCat(run_dir_, "/logs/actor-", p.index, ".log");
+    p.started_metrics_address = Concrete(p.metrics_address);
     std::vector<std::string> args = {
         exe, "actor", absl::StrCat("--learner=127.0.0.1:", port_),
-        absl::StrCat("--out=", run_dir_, "/actors/actor-", p.index, "-", p.starts, ".json")};
+        absl::StrCat("--out=", run_dir_, "/actors/actor-", p.index, "-", p.starts, ".json"),
+        "--metrics_address=" + p.started_metrics_address};
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -224,10 +272,13 @@ class LocalLauncher {
                        p.index, how.c_str(), p.starts);
           continue;
         }
-        std::fprintf(stderr, "crowdrl train: actor %d %s; starting a replacement\n", p.index,
-                     how.c_str());
         restarts_ += 1;
         const absl::Status spawned = Spawn(p);
+        std::fprintf(stderr, "crowdrl train: actor %d %s; starting a replacement%s\n", p.index,
+                     how.c_str(),
+                     p.started_metrics_address.empty()
+                         ? ""
+                         : absl::StrCat(" (metrics on ", p.started_metrics_address, ")").c_str());
         if (!spawned.ok()) {
           std::fprintf(stderr, "crowdrl train: %s\n", std::string(spawned.message()).c_str());
         }
@@ -274,6 +325,7 @@ absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config, const std::
   options.listen = "127.0.0.1:0";
   options.resume = resume;
   options.torch_threads = absl::GetFlag(FLAGS_torch_threads);
+  options.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   auto printer = ProgressPrinter(prefix, progress_interval_s);
   auto first = std::make_shared<std::optional<learner::LearnerProgress>>();
   auto last = std::make_shared<learner::LearnerProgress>();
@@ -288,8 +340,13 @@ absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config, const std::
                prefix.c_str(), learner->port(), actors,
                config.distributed().envs_per_actor(), config.distributed().mode().c_str(),
                run_dir.c_str());
-  LocalLauncher launcher(run_dir, learner->port(), actors);
+  LocalLauncher launcher(run_dir, learner->port(), actors, options.metrics_address);
   CROWDRL_RETURN_IF_ERROR(launcher.Start());
+  if (!options.metrics_address.empty()) {
+    std::fprintf(stderr, "%s: metrics: learner http://%s/metrics; actors %s\n", prefix.c_str(),
+                 learner->metrics_address().c_str(),
+                 absl::StrJoin(launcher.ActorMetricsAddresses(), ", ").c_str());
+  }
   const absl::Status run = learner->Run();
   launcher.Stop(/*grace_s=*/15.0);
   CROWDRL_RETURN_IF_ERROR(run);
@@ -390,11 +447,18 @@ absl::Status RunLearner(const CommandContext& context) {
   options.resume = absl::GetFlag(FLAGS_resume);
   options.torch_threads = absl::GetFlag(FLAGS_torch_threads);
   options.on_update = ProgressPrinter("crowdrl learner", 5.0);
+  options.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::Learner> learner,
                            learner::Learner::Create(config, options));
   const std::string host = options.listen.substr(0, options.listen.rfind(':'));
   const std::string address = absl::StrCat(host, ":", learner->port());
   CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/learner.address", address + "\n"));
+  if (!options.metrics_address.empty()) {
+    CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/metrics.address",
+                                                learner->metrics_address() + "\n"));
+    std::fprintf(stderr, "crowdrl learner: metrics on http://%s/metrics\n",
+                 learner->metrics_address().c_str());
+  }
   std::fprintf(stderr,
                "crowdrl learner: listening on %s (%s mode, %d envs x %d steps per update, "
                "budget %s env steps)\n",
@@ -414,6 +478,7 @@ absl::Status RunActor(const CommandContext& context) {
   options.learner_address = absl::GetFlag(FLAGS_learner);
   options.num_envs = absl::GetFlag(FLAGS_envs);
   options.summary_path = absl::GetFlag(FLAGS_out);
+  options.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   if (options.num_envs < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("--envs must be >= 0, got ", options.num_envs));

@@ -11,11 +11,12 @@ add_library(crowdrl_common
   csv.cc
   files.cc
   json_writer.cc
+  metrics.cc
   signals.cc
   tensor_codec.cc
   ${CMAKE_CURRENT_BINARY_DIR}/default_config.cc)
 add_library(crowdrl::common ALIAS crowdrl_common)
 target_include_directories(crowdrl_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_common
-  PUBLIC crowdrl_proto absl::status absl::statusor absl::strings
+  PUBLIC crowdrl_proto absl::status absl::statusor absl::strings prometheus-cpp::pull
   PRIVATE crowdrl_warnings)

@@ -187,6 +187,13 @@ void LearnerHub::FinishTraining() {
   for (WeightsWatcher* w : watchers_) w->OfferDone();
 }
 
+std::map<uint64_t, int> LearnerHub::LiveLeaseEnvs() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::map<uint64_t, int> out;
+  for (const auto& [id, lease] : leases_) out[id] = lease.num_envs;
+  return out;
+}
+
 int64_t LearnerHub::version() const {
   std::lock_guard<std::mutex> lock(mu_);
   return version_;

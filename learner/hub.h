@@ -113,6 +113,8 @@ class LearnerHub {
   // further chunks are refused with FAILED_PRECONDITION.
   void FinishTraining();
 
+  // K of every live lease, by lease id.
+  std::map<uint64_t, int> LiveLeaseEnvs() const;
   int64_t version() const;
   size_t queue_depth() const;
   HubCounters counters() const;

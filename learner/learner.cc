@@ -178,11 +178,22 @@ absl::Status Learner::Prepare() {
     }
     return WriteState();
   };
+  if (!options_.metrics_address.empty()) {
+    CROWDRL_ASSIGN_OR_RETURN(metrics_server_, MetricsServer::Start(options_.metrics_address));
+    metrics_ = std::make_unique<LearnerMetrics>(metrics_server_->registry());
+    metrics_->SetPolicyVersion(version);
+  }
   hub_ = std::make_unique<LearnerHub>(std::move(hub));
   CROWDRL_ASSIGN_OR_RETURN(server_, LearnerServer::Start(options_.listen, hub_.get()));
   Publish();
   start_ = last_checkpoint_time_ = Clock::now();
   return absl::OkStatus();
+}
+
+void Learner::SyncMetrics() {
+  if (metrics_ == nullptr) return;
+  metrics_->Sync(hub_->counters(), hub_->queue_depth(), dropped_, chunks_used_,
+                 SecondsSince(last_checkpoint_time_));
 }
 
 void Learner::Publish() {
@@ -197,7 +208,7 @@ absl::Status Learner::WriteState() {
 }
 
 void Learner::Ack(const QueuedChunk& q, bool accepted, int code, const std::string& reason,
-                  int64_t env_steps) {
+                  int64_t env_steps, bool send_more) {
   v1::ChunkAck ack;
   ack.set_sequence(q.chunk.sequence());
   ack.set_accepted(accepted);
@@ -205,6 +216,7 @@ void Learner::Ack(const QueuedChunk& q, bool accepted, int code, const std::stri
   ack.set_reason(reason);
   ack.set_credits(config_.distributed().credits());
   ack.set_env_steps(env_steps);
+  ack.set_send_more(send_more);
   q.sink->Send(ack);
 }
 
@@ -232,7 +244,18 @@ void Learner::Process(QueuedChunk q) {
   parts_.push_back(std::move(part));
   batch_envs_ += envs;
   chunks_used_ += 1;
-  Ack(q, true, 0, "", config_.ppo().num_steps() * envs);
+  // Sync: if the other live actors cannot fill the batch, ask this one for
+  // another chunk with the same weights (fewer actors x K than ppo.num_envs).
+  bool send_more = false;
+  if (config_.distributed().mode() == "sync" && batch_envs_ < wanted) {
+    delivered_.insert(c.lease_id());
+    int64_t expected = 0;
+    for (const auto& [lease, k] : hub_->LiveLeaseEnvs()) {
+      if (delivered_.count(lease) == 0) expected += k;
+    }
+    send_more = batch_envs_ + expected < wanted;
+  }
+  Ack(q, true, 0, "", config_.ppo().num_steps() * envs, send_more);
 }
 
 absl::Status Learner::Update() {
@@ -243,14 +266,17 @@ absl::Status Learner::Update() {
   }
   std::vector<RolloutBatch> batches;
   std::vector<v1::EpisodeOutcome> episodes;
+  std::vector<int64_t> lags;
   double lag_sum = 0.0;
   for (Part& p : parts_) {
     batches.push_back(std::move(p.batch));
     episodes.insert(episodes.end(), p.episodes.begin(), p.episodes.end());
+    lags.push_back(p.lag);
     lag_sum += static_cast<double>(p.lag);
   }
   const int chunks = static_cast<int>(parts_.size());
   parts_.clear();
+  delivered_.clear();
   batch_envs_ = 0;
   const RolloutBatch batch = policy::ConcatEnvs(batches);
   ppo_.SetLearningRate(ppo_.LearningRate(counters_.env_steps));
@@ -291,6 +317,30 @@ absl::Status Learner::Update() {
   {
     std::lock_guard<std::mutex> lock(progress_mu_);
     progress_ = p;
+  }
+  if (metrics_ != nullptr) {
+    UpdateMetrics m;
+    m.policy_version = counters_.policy_version;
+    m.env_steps = batch.steps() * batch.envs();
+    m.policy_loss = stats.policy_loss;
+    m.value_loss = stats.value_loss;
+    m.entropy = stats.entropy;
+    m.approx_kl = stats.approx_kl;
+    m.clip_fraction = stats.clip_fraction;
+    m.grad_norm = stats.grad_norm;
+    m.learning_rate = stats.lr;
+    m.explained_variance = stats.explained_variance;
+    m.update_seconds = stats.update_seconds;
+    m.lags = std::move(lags);
+    m.episodes = std::move(episodes);
+    int outcomes[4] = {0, 0, 0, 0};
+    for (const v1::EpisodeOutcome& e : recent_) outcomes[e.kind()] += 1;
+    const double n = std::max<double>(1.0, static_cast<double>(recent_.size()));
+    m.success_rate = outcomes[v1::EpisodeOutcome::KIND_REACH_GOAL] / n;
+    m.collision_rate = outcomes[v1::EpisodeOutcome::KIND_COLLISION] / n;
+    m.timeout_rate = outcomes[v1::EpisodeOutcome::KIND_TIMEOUT] / n;
+    metrics_->OnUpdate(m);
+    SyncMetrics();
   }
   if (options_.on_update) options_.on_update(p);
   return absl::OkStatus();
@@ -357,7 +407,11 @@ absl::Status Learner::Run() {
       break;
     }
     QueuedChunk q;
-    if (hub_->Pop(&q, std::chrono::milliseconds(100))) Process(std::move(q));
+    if (hub_->Pop(&q, std::chrono::milliseconds(100))) {
+      Process(std::move(q));
+    } else {
+      SyncMetrics();  // idle: keep queue depth, actors and checkpoint age fresh
+    }
     if (batch_envs_ >= wanted) {
       status = Update();
       if (!status.ok()) break;
@@ -386,6 +440,7 @@ absl::Status Learner::Run() {
     if (hub_->counters().open_streams == 0 || SecondsSince(drain_start) > options_.drain_s) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  SyncMetrics();
   server_->Shutdown(1.0);
   const absl::Status summary = WriteSummary(status);
   return status.ok() ? summary : status;

@@ -22,6 +22,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -31,7 +32,9 @@
 #include "absl/status/statusor.h"
 #include "crowdrl/v1/config.pb.h"
 #include "learner/checkpoint.h"
+#include "common/metrics.h"
 #include "learner/hub.h"
+#include "learner/learner_metrics.h"
 #include "learner/ppo.h"
 #include "learner/server.h"
 
@@ -65,6 +68,8 @@ struct LearnerOptions {
   int64_t max_updates = 0;
   // After the run ends, how long to wait for actors to disconnect.
   double drain_s = 5.0;
+  // HOST:PORT of the Prometheus endpoint (port 0: any free one); empty: none.
+  std::string metrics_address;
 };
 
 // The newest checkpoint under <run_dir>/checkpoints, if any.
@@ -79,6 +84,10 @@ class Learner {
   ~Learner();
 
   int port() const { return server_->port(); }
+  // HOST:PORT the metrics are served on (empty without metrics).
+  std::string metrics_address() const {
+    return metrics_server_ != nullptr ? metrics_server_->address() : std::string();
+  }
   // Trains until ppo.total_env_steps, max_updates or a stop signal, then
   // checkpoints, tells the actors the run finished and stops the server.
   absl::Status Run();
@@ -93,7 +102,7 @@ class Learner {
   // Accept or drop one chunk (sync / async rules); acknowledges it.
   void Process(QueuedChunk queued);
   void Ack(const QueuedChunk& q, bool accepted, int code, const std::string& reason,
-           int64_t env_steps);
+           int64_t env_steps, bool send_more = false);
   void Drop(const QueuedChunk& q, const std::string& reason);
   absl::Status Update();
   absl::Status WriteCheckpoint();
@@ -102,6 +111,7 @@ class Learner {
                            double mean_lag, int chunks);
   absl::Status WriteSummary(const absl::Status& run_status);
   void Publish();
+  void SyncMetrics();
 
   v1::RunConfig config_;
   LearnerOptions options_;
@@ -112,6 +122,8 @@ class Learner {
   std::atomic<int64_t> version_high_{0};
   std::atomic<uint64_t> leases_issued_{0};
   std::mutex state_mu_;  // one writer of learner_state.txt at a time
+  std::unique_ptr<MetricsServer> metrics_server_;
+  std::unique_ptr<LearnerMetrics> metrics_;
   std::unique_ptr<LearnerHub> hub_;
   std::unique_ptr<LearnerServer> server_;
   bool resumed_ = false;
@@ -128,6 +140,7 @@ class Learner {
   };
   std::vector<Part> parts_;
   int64_t batch_envs_ = 0;
+  std::set<uint64_t> delivered_;  // sync: leases with a chunk in the batch
 
   std::deque<v1::EpisodeOutcome> recent_;  // last 100 episodes
   int64_t chunks_used_ = 0;

@@ -72,7 +72,9 @@ RolloutBatch RolloutCollector::Collect(ActorCritic& net, int64_t steps, RolloutI
     Clock::time_point tick = Clock::now();
     const ActResult r = Act(net, b.obs[t], hidden_, starts_, /*deterministic=*/false,
                             &generator_);
-    info->inference_seconds += SecondsSince(tick);
+    const double inference_s = SecondsSince(tick);
+    info->inference_seconds += inference_s;
+    info->inference_call_seconds.push_back(inference_s);
     hidden_ = r.hidden;
     b.actions[t].copy_(r.action);
     b.log_probs[t].copy_(r.log_prob);
@@ -84,7 +86,9 @@ RolloutBatch RolloutCollector::Collect(ActorCritic& net, int64_t steps, RolloutI
     }
     tick = Clock::now();
     envs_->Step(actions.data());
-    info->env_seconds += SecondsSince(tick);
+    const double step_s = SecondsSince(tick);
+    info->env_seconds += step_s;
+    info->env_step_seconds.push_back(step_s);
     const torch::Tensor rewards_t = b.rewards[t], dones_t = b.dones[t];
     auto rewards = rewards_t.accessor<float, 1>();
     auto dones = dones_t.accessor<float, 1>();
@@ -103,7 +107,9 @@ RolloutBatch RolloutCollector::Collect(ActorCritic& net, int64_t steps, RolloutI
   const Clock::time_point tick = Clock::now();
   b.bootstrap_value =
       Act(net, b.bootstrap_obs, hidden_, starts_, /*deterministic=*/true, nullptr).value;
-  info->inference_seconds += SecondsSince(tick);
+  const double bootstrap_s = SecondsSince(tick);
+  info->inference_seconds += bootstrap_s;
+  info->inference_call_seconds.push_back(bootstrap_s);
   std::vector<env::EpisodeSummary> finished = envs_->TakeFinished();
   info->finished.insert(info->finished.end(), finished.begin(), finished.end());
   return b;

@@ -44,6 +44,8 @@ struct RolloutInfo {
   double risk_sum = 0.0;                       // sum of C(sigma) over steps x envs
   double env_seconds = 0.0;                    // wall time in EnvBatch::Step
   double inference_seconds = 0.0;              // wall time in the network
+  std::vector<double> env_step_seconds;        // each EnvBatch::Step (all K envs)
+  std::vector<double> inference_call_seconds;  // each batched network call
 };
 
 // Seed of the action-sampling generator of seed stream `stream`.

@@ -64,3 +64,7 @@ crowdrl_test(equivalence_test integration
   SOURCES integration/equivalence_test.cc
   LIBS crowdrl_learner crowdrl_common absl::strings)
 add_dependencies(equivalence_test crowdrl)
+crowdrl_test(metrics_test integration
+  SOURCES integration/metrics_test.cc
+  LIBS absl::strings)
+add_dependencies(metrics_test crowdrl)

@@ -130,6 +130,12 @@ std::unique_ptr<ChildProcess> ChildProcess::Start(const std::vector<std::string>
                                                   const std::string& log_path) {
   std::vector<std::string> argv_s = {CrowdrlBinary()};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
+  return StartProgram(argv_s, log_path);
+}
+
+std::unique_ptr<ChildProcess> ChildProcess::StartProgram(const std::vector<std::string>& args,
+                                                         const std::string& log_path) {
+  std::vector<std::string> argv_s = args;
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
@@ -138,7 +144,7 @@ std::unique_ptr<ChildProcess> ChildProcess::Start(const std::vector<std::string>
     std::vector<char*> argv;
     for (std::string& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
-    ::execv(argv[0], argv.data());
+    ::execvp(argv[0], argv.data());
     ::_exit(127);
   }
   return std::unique_ptr<ChildProcess>(new ChildProcess(pid));
@@ -195,6 +201,69 @@ int FreeLoopbackPort() {
   }
   ::close(fd);
   return port;
+}
+
+std::optional<std::string> HttpGet(const std::string& address, const std::string& path,
+                                   double timeout_s) {
+  const size_t colon = address.rfind(':');
+  if (colon == std::string::npos) return std::nullopt;
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  timeval tv{};
+  tv.tv_sec = static_cast<long>(timeout_s);
+  tv.tv_usec = static_cast<long>((timeout_s - tv.tv_sec) * 1e6);
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+  ::setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof(tv));
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(std::stoi(address.substr(colon + 1))));
+  if (::inet_pton(AF_INET, address.substr(0, colon).c_str(), &addr.sin_addr) != 1 ||
+      ::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
+    ::close(fd);
+    return std::nullopt;
+  }
+  const std::string request =
+      "GET " + path + " HTTP/1.0\r\nHost: " + address + "\r\nConnection: close\r\n\r\n";
+  if (::write(fd, request.data(), request.size()) != static_cast<ssize_t>(request.size())) {
+    ::close(fd);
+    return std::nullopt;
+  }
+  const std::string response = ReadAll(fd);
+  ::close(fd);
+  const size_t body = response.find("\r\n\r\n");
+  if (response.rfind("HTTP/1.", 0) != 0 || response.find(" 200 ") > 12 ||
+      body == std::string::npos) {
+    return std::nullopt;
+  }
+  return response.substr(body + 4);
+}
+
+int RunProgram(const std::vector<std::string>& argv_in, const std::string& input,
+               std::string* output, int timeout_s) {
+  const std::string dir = MakeTempDir("program");
+  const std::string in_path = dir + "/stdin", out_path = dir + "/out";
+  {
+    std::ofstream in(in_path, std::ios::binary);
+    in << input;
+  }
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int in = ::open(in_path.c_str(), O_RDONLY);
+    const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(in, 0);
+    ::dup2(out, 1);
+    ::dup2(out, 2);
+    std::vector<std::string> copy = argv_in;
+    std::vector<char*> argv;
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execvp(argv[0], argv.data());
+    ::_exit(127);
+  }
+  ChildProcess child(pid);
+  const std::optional<int> code = child.Wait(timeout_s);
+  if (output != nullptr) *output = ReadFileOrDie(out_path);
+  std::filesystem::remove_all(dir);
+  return code.value_or(-1);
 }
 
 }  // namespace crowdrl::testing

@@ -42,6 +42,11 @@ class ChildProcess {
  public:
   static std::unique_ptr<ChildProcess> Start(const std::vector<std::string>& args,
                                              const std::string& log_path);
+  // Any program (argv[0] looked up in PATH).
+  static std::unique_ptr<ChildProcess> StartProgram(const std::vector<std::string>& argv,
+                                                    const std::string& log_path);
+  // Adopts a child process started by the caller.
+  explicit ChildProcess(int pid) : pid_(pid) {}
   ~ChildProcess();
   int pid() const { return pid_; }
   void Signal(int sig);
@@ -49,7 +54,6 @@ class ChildProcess {
   std::optional<int> Wait(double timeout_s);
 
  private:
-  explicit ChildProcess(int pid) : pid_(pid) {}
   int pid_;
   std::optional<int> exit_;
 };
@@ -58,6 +62,15 @@ class ChildProcess {
 bool WaitFor(const std::function<bool()>& condition, double timeout_s);
 // A TCP port on 127.0.0.1 that was free a moment ago.
 int FreeLoopbackPort();
+
+// HTTP/1.0 GET of http://<address><path> (address = HOST:PORT); the body, or
+// nullopt when the server does not answer 200 within timeout_s.
+std::optional<std::string> HttpGet(const std::string& address, const std::string& path,
+                                   double timeout_s = 5);
+// Runs a program (looked up in PATH) with `input` on standard input; returns
+// its exit code, with standard output and error in *output.
+int RunProgram(const std::vector<std::string>& argv, const std::string& input,
+               std::string* output, int timeout_s = 60);
 
 }  // namespace crowdrl::testing
 

@@ -242,7 +242,7 @@ TEST(DistributedTest, KilledActorIsReplacedAndTrainingContinues) {
   const std::string dir = MakeTempDir("actor_kill");
   auto train = ChildProcess::Start(
       Args({"train", "--actors=2", "--skip_eval", "--run_dir=" + dir},
-           {"--set", "ppo.total_env_steps=7200"}),
+           {"--set", "ppo.total_env_steps=14400"}),
       dir + "/train.log");
   ASSERT_TRUE(WaitFor([&] { return ReadCurves(dir).size() >= 3; }, 120)) << Tail(dir + "/train.log");
   const int victim = std::stoi(ReadFileOrDie(dir + "/actors/actor-0.pid"));
@@ -252,8 +252,8 @@ TEST(DistributedTest, KilledActorIsReplacedAndTrainingContinues) {
   EXPECT_TRUE(absl::StrContains(log, "actor 0 was killed by signal 9; starting a replacement"))
       << log;
   const auto summary = ReadJson(dir + "/summary.json");
-  EXPECT_EQ(Num(summary, "updates"), 15);
-  EXPECT_EQ(Num(summary, "env_steps"), 7200);
+  EXPECT_EQ(Num(summary, "updates"), 30);
+  EXPECT_EQ(Num(summary, "env_steps"), 14400);
   // The replacement (start 1 of actor 0) registered, trained and finished.
   ASSERT_TRUE(std::filesystem::exists(dir + "/actors/actor-0-1.json"));
   const auto replacement = ReadJson(dir + "/actors/actor-0-1.json");
