@@ -301,15 +301,17 @@ absl::Status Learner::Update() {
   p.budget_env_steps = config_.ppo().total_env_steps();
   p.wall_s = SecondsSince(start_);
   p.env_steps_per_s = (counters_.env_steps - start_env_steps_) / std::max(1e-9, p.wall_s);
+  // Outcome rates and mean return of the last kRecentEpisodes episodes.
   double returns = 0.0;
-  int successes = 0;
+  int recent_outcomes[4] = {0, 0, 0, 0};
   for (const v1::EpisodeOutcome& e : recent_) {
     returns += e.episode_return();
-    successes += e.kind() == v1::EpisodeOutcome::KIND_REACH_GOAL;
+    recent_outcomes[e.kind()] += 1;
   }
+  const double recent_n = std::max<double>(1.0, static_cast<double>(recent_.size()));
   p.recent_episodes = static_cast<int64_t>(recent_.size());
-  p.recent_return = recent_.empty() ? 0.0 : returns / recent_.size();
-  p.recent_success = recent_.empty() ? 0.0 : static_cast<double>(successes) / recent_.size();
+  p.recent_return = returns / recent_n;
+  p.recent_success = recent_outcomes[v1::EpisodeOutcome::KIND_REACH_GOAL] / recent_n;
   p.chunks_used = chunks_used_;
   p.dropped_by_reason = dropped_;
   p.connected_actors = hub_->counters().open_streams;
@@ -333,12 +335,9 @@ absl::Status Learner::Update() {
     m.update_seconds = stats.update_seconds;
     m.lags = std::move(lags);
     m.episodes = std::move(episodes);
-    int outcomes[4] = {0, 0, 0, 0};
-    for (const v1::EpisodeOutcome& e : recent_) outcomes[e.kind()] += 1;
-    const double n = std::max<double>(1.0, static_cast<double>(recent_.size()));
-    m.success_rate = outcomes[v1::EpisodeOutcome::KIND_REACH_GOAL] / n;
-    m.collision_rate = outcomes[v1::EpisodeOutcome::KIND_COLLISION] / n;
-    m.timeout_rate = outcomes[v1::EpisodeOutcome::KIND_TIMEOUT] / n;
+    m.success_rate = p.recent_success;
+    m.collision_rate = recent_outcomes[v1::EpisodeOutcome::KIND_COLLISION] / recent_n;
+    m.timeout_rate = recent_outcomes[v1::EpisodeOutcome::KIND_TIMEOUT] / recent_n;
     metrics_->OnUpdate(m);
     SyncMetrics();
   }
