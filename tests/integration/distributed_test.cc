@@ -244,7 +244,13 @@ TEST(DistributedTest, KilledActorIsReplacedAndTrainingContinues) {
       Args({"train", "--actors=2", "--skip_eval", "--run_dir=" + dir},
            {"--set", "ppo.total_env_steps=14400"}),
       dir + "/train.log");
-  ASSERT_TRUE(WaitFor([&] { return ReadCurves(dir).size() >= 3; }, 120)) << Tail(dir + "/train.log");
+  // Kill actor 0 once it has registered and training is under way.
+  auto registered = [&] {
+    const std::string log = dir + "/logs/actor-0.log";
+    return std::filesystem::exists(log) && absl::StrContains(ReadFileOrDie(log), "registered:");
+  };
+  ASSERT_TRUE(WaitFor([&] { return registered() && ReadCurves(dir).size() >= 3; }, 120))
+      << Tail(dir + "/train.log");
   const int victim = std::stoi(ReadFileOrDie(dir + "/actors/actor-0.pid"));
   ASSERT_EQ(::kill(victim, SIGKILL), 0);
   ASSERT_EQ(train->Wait(240), std::optional<int>(0)) << Tail(dir + "/train.log");
