@@ -108,11 +108,10 @@ struct ActorMetrics {
     for (const char* term : {"goal", "collision", "timeout", "disc", "pred", "pot"}) {
       reward_terms[term] = &terms.Add({{"term", term}});
     }
-    // Exported at 0 from the start, so rates and alerts see every reason.
-    for (const char* reason :
-         {"stale_version", "surplus", "training_done", "invalid_tensor", "unknown_lease",
-          "slot_mismatch", "future_version", "queue_full", "undeliverable",
-          "unacknowledged_at_exit", "refused"}) {
+    // Exported at 0 from the start, so rates and alerts see every reason:
+    // the learner's refusals and the actor's own.
+    for (const char* reason : kChunkRefusalReasons) Lost(reason);
+    for (const char* reason : {"undeliverable", "unacknowledged_at_exit", "refused"}) {
       Lost(reason);
     }
   }

@@ -17,6 +17,12 @@ inline constexpr size_t kWeightsPartBytes = 1 << 20;
 inline constexpr int kKeepaliveTimeMs = 10000;
 inline constexpr int kKeepaliveTimeoutMs = 5000;
 
+// Every reason a learner refuses or drops a chunk (ChunkAck.reason; the
+// table is in docs/distributed.md). Metrics export each one from the start.
+inline constexpr const char* kChunkRefusalReasons[] = {
+    "invalid_tensor", "unknown_lease", "slot_mismatch", "future_version", "duplicate_sequence",
+    "queue_full",     "stale_version", "surplus",       "training_done"};
+
 }  // namespace crowdrl
 
 #endif  // CROWDRL_COMMON_PROTOCOL_H_

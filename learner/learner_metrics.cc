@@ -1,5 +1,7 @@
 #include "learner/learner_metrics.h"
 
+#include "common/protocol.h"
+
 namespace crowdrl::learner {
 namespace {
 
@@ -10,13 +12,6 @@ prometheus::Family<prometheus::Counter>& CounterFamily(prometheus::Registry& r,
 }
 
 }  // namespace
-
-const std::vector<std::string>& ChunkDropReasons() {
-  static const auto* reasons = new std::vector<std::string>{
-      "invalid_tensor", "unknown_lease",  "slot_mismatch", "future_version", "duplicate_sequence",
-      "queue_full",     "stale_version", "surplus",       "training_done"};
-  return *reasons;
-}
 
 LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
     : updates_(AddCounter(r, "crowdrl_learner_updates_total", "PPO updates done")),
@@ -64,7 +59,7 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
                              "Timeout rate of the last 100 training episodes")),
       checkpoint_age_(AddGauge(r, "crowdrl_learner_checkpoint_age_seconds",
                                "Seconds since the last checkpoint (or since start)")) {
-  for (const std::string& reason : ChunkDropReasons()) {
+  for (const char* reason : kChunkRefusalReasons) {
     dropped_[reason] = &dropped_family_.Add({{"reason", reason}});
   }
   auto& episodes = CounterFamily(r, "crowdrl_learner_episodes_total",

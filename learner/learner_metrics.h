@@ -15,9 +15,6 @@
 
 namespace crowdrl::learner {
 
-// The reasons a chunk can be refused or dropped (docs/distributed.md).
-const std::vector<std::string>& ChunkDropReasons();
-
 struct UpdateMetrics {
   int64_t policy_version = 0;
   int64_t env_steps = 0;  // added by this update
