@@ -44,6 +44,7 @@ add_subdirectory(env)
 add_subdirectory(policy)
 add_subdirectory(actor)
 add_subdirectory(learner)
+add_subdirectory(experiments)
 add_subdirectory(cli)
 
 if(CROWDRL_BUILD_TESTS)

@@ -14,6 +14,7 @@ namespace crowdrl::cli {
 
 struct CommandContext {
   std::vector<std::string> overrides;  // the --set assignments, in order
+  std::vector<std::string> params;     // the --param flags (grid), in order
 };
 
 // The effective config: default < --config file < --set < command flags
@@ -35,6 +36,10 @@ absl::Status RunTrain(const CommandContext& context);
 absl::Status RunLearner(const CommandContext& context);
 absl::Status RunActor(const CommandContext& context);
 absl::Status RunBenchTrain(const CommandContext& context);
+absl::Status RunGrid(const CommandContext& context);
+absl::Status RunReport(const CommandContext& context);
+absl::Status RunRenderEpisode(const CommandContext& context);
+absl::Status RunRenderRisk(const CommandContext& context);
 
 }  // namespace crowdrl::cli
 

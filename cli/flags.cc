@@ -73,6 +73,23 @@ ABSL_FLAG(std::string, metrics_address, "127.0.0.1:0",
           "train: the learner's address; with a fixed port P the actors get "
           "P+1, P+2, ...");
 
+ABSL_FLAG(int32_t, seeds, 1,
+          "grid: seeds per parameter combination (the config's seed, seed+1, ...).");
+ABSL_FLAG(int32_t, parallel, 1, "grid: cells trained at the same time.");
+ABSL_FLAG(int32_t, cell, -1,
+          "grid: run only this cell (0-based; e.g. a Kubernetes Indexed Job's "
+          "JOB_COMPLETION_INDEX); -1 runs every unfinished cell.");
+ABSL_FLAG(std::vector<std::string>, runs, {},
+          "report: comma list of run directories (crowdrl train) and grid "
+          "directories (crowdrl grid).");
+ABSL_FLAG(std::string, format, "md", "report: md (Markdown + SVG files) | html (one file).");
+ABSL_FLAG(int32_t, render_episodes, 1,
+          "report: episodes to render per run (test cases 0, 1, ...); 0: none.");
+ABSL_FLAG(bool, animate, true, "render episode: animated SVG (false: the whole path, static).");
+ABSL_FLAG(int32_t, step, 0, "render risk: the episode step whose crowd is drawn.");
+ABSL_FLAG(std::vector<std::string>, sigmas, std::vector<std::string>({"2", "6", "8", "10"}),
+          "render risk: comma list of sigma values, one panel each.");
+
 namespace crowdrl::cli {
 
 absl::StatusOr<v1::RunConfig> LoadConfig(const CommandContext& context,

@@ -35,4 +35,14 @@ ABSL_DECLARE_FLAG(std::vector<std::string>, modes);
 ABSL_DECLARE_FLAG(int64_t, steps);
 ABSL_DECLARE_FLAG(std::string, metrics_address);
 
+ABSL_DECLARE_FLAG(int32_t, seeds);
+ABSL_DECLARE_FLAG(int32_t, parallel);
+ABSL_DECLARE_FLAG(int32_t, cell);
+ABSL_DECLARE_FLAG(std::vector<std::string>, runs);
+ABSL_DECLARE_FLAG(std::string, format);
+ABSL_DECLARE_FLAG(int32_t, render_episodes);
+ABSL_DECLARE_FLAG(bool, animate);
+ABSL_DECLARE_FLAG(int32_t, step);
+ABSL_DECLARE_FLAG(std::vector<std::string>, sigmas);
+
 #endif  // CROWDRL_CLI_FLAGS_H_

@@ -80,6 +80,27 @@ const std::vector<Command>& Commands() {
        "distributed mode.",
        {"actors", "modes", "steps", "torch_threads", "out", "config"},
        RunBenchTrain},
+      {{"grid"},
+       "Train and evaluate every cell of a parameter grid (--param x --seeds), "
+       "each in its own run directory; resumable; aggregate tables and heatmaps.",
+       {"out", "seeds", "parallel", "cell", "actors", "cases", "humans", "torch_threads",
+        "config"},
+       RunGrid},
+      {{"report"},
+       "A Markdown or HTML report of run and grid directories: Table 1/2/3-shaped "
+       "tables beside the paper's numbers, training curves, rendered episodes.",
+       {"runs", "out", "format", "render_episodes"},
+       RunReport},
+      {{"render", "episode"},
+       "Draw one episode (robot, humans in and out of sensor range, predicted "
+       "positions) as SVG, animated by default.",
+       {"checkpoint", "robot_policy", "seed", "humans", "animate", "out", "config"},
+       RunRenderEpisode},
+      {{"render", "risk"},
+       "Draw the risk field C(sigma) over the plane for one crowd state, one "
+       "panel per --sigmas value, as SVG.",
+       {"seed", "humans", "step", "sigmas", "out", "config"},
+       RunRenderRisk},
       {{"config"},
        "Print the effective config (default < --config < --set) as text "
        "format; --describe_policy prints the network instead.",
@@ -112,6 +133,11 @@ void PrintCommandHelp(const Command& c) {
     std::printf("  --%s (default: \"%s\")\n      %s\n", name.c_str(),
                 flag->DefaultValue().c_str(), flag->Help().c_str());
   }
+  if (c.run == RunGrid) {
+    std::printf(
+        "  --param path.to.field=v1,v2,... (repeatable)\n      One axis of the grid; "
+        "the cells are the cartesian product of all --param values x --seeds.\n");
+  }
   std::printf(
       "  --set path.to.field=value (repeatable)\n      Override one config "
       "field, e.g. --set env.human_num=30 --set reward.kind=adaptive.\n");
@@ -124,6 +150,7 @@ int Main(int argc, char** argv) {
   // per-command --help.
   std::vector<char*> rest = {argv[0]};
   std::vector<std::string> overrides;
+  std::vector<std::string> params;
   std::vector<std::string> words;
   bool help = false;
   for (int i = 1; i < argc; ++i) {
@@ -136,6 +163,14 @@ int Main(int argc, char** argv) {
       overrides.emplace_back(argv[++i]);
     } else if (std::strncmp(arg, "--set=", 6) == 0) {
       overrides.emplace_back(arg + 6);
+    } else if (std::strcmp(arg, "--param") == 0 || std::strcmp(arg, "-param") == 0) {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "crowdrl: --param needs path.to.field=v1,v2,...\n");
+        return 2;
+      }
+      params.emplace_back(argv[++i]);
+    } else if (std::strncmp(arg, "--param=", 8) == 0) {
+      params.emplace_back(arg + 8);
     } else if (std::strcmp(arg, "--help") == 0 || std::strcmp(arg, "-h") == 0 ||
                std::strcmp(arg, "-help") == 0) {
       help = true;
@@ -179,6 +214,12 @@ int Main(int argc, char** argv) {
   }
   CommandContext context;
   context.overrides = overrides;
+  context.params = params;
+  if (!params.empty() && command->run != RunGrid) {
+    std::fprintf(stderr, "crowdrl %s: --param is a flag of crowdrl grid only\n",
+                 CommandName(*command).c_str());
+    return 2;
+  }
   const absl::Status status = command->run(context);
   if (!status.ok()) {
     std::fprintf(stderr, "crowdrl %s: error: %s\n", CommandName(*command).c_str(),

@@ -34,6 +34,7 @@
 #include "cli/commands.h"
 #include "cli/flags.h"
 #include "cli/output.h"
+#include "cli/process.h"
 #include "common/config.h"
 #include "common/files.h"
 #include "common/json_writer.h"
@@ -49,29 +50,6 @@ namespace crowdrl::cli {
 namespace {
 
 using Clock = SteadyClock;
-
-std::string SelfExe() {
-  std::error_code ec;
-  const std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string("crowdrl") : p.string();
-}
-
-std::string Thousands(int64_t v) {
-  std::string digits = absl::StrCat(v < 0 ? -v : v);
-  std::string out;
-  for (size_t i = 0; i < digits.size(); ++i) {
-    if (i > 0 && (digits.size() - i) % 3 == 0) out.push_back(',');
-    out.push_back(digits[i]);
-  }
-  return v < 0 ? "-" + out : out;
-}
-
-std::string Duration(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  if (s < 120) return absl::StrFormat("%.0f s", s);
-  if (s < 7200) return absl::StrFormat("%.0f min", s / 60);
-  return absl::StrFormat("%.1f h", s / 3600);
-}
 
 // "12,480/96,000 env steps (13%) | 2,104 steps/s | update 26 (v26) | return
 // -4.21, SR 0.03 over 100 episodes | 2 actors | ETA 40 s"
@@ -376,23 +354,16 @@ std::string DefaultRunDir() {
 // Runs `crowdrl eval` on the checkpoint in a child process (its table goes to
 // our standard output).
 absl::Status EvaluateCheckpoint(const std::string& checkpoint, const std::string& out) {
-  const std::string exe = SelfExe();
-  std::vector<std::string> args = {exe, "eval", "--checkpoint=" + checkpoint, "--out=" + out};
+  std::vector<std::string> args = {SelfExe(), "eval", "--checkpoint=" + checkpoint,
+                                    "--out=" + out};
   if (absl::GetFlag(FLAGS_cases) > 0) {
     args.push_back(absl::StrCat("--cases=", absl::GetFlag(FLAGS_cases)));
   }
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
   std::fflush(stdout);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, exe.c_str(), nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) return absl::InternalError(absl::StrCat("cannot start eval: ", std::strerror(rc)));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    return absl::InternalError(absl::StrCat("evaluating ", checkpoint, " failed"));
+  const absl::Status status = RunChild(args, ChildOptions{});
+  if (!status.ok()) {
+    return absl::InternalError(absl::StrCat("evaluating ", checkpoint, " failed: ",
+                                            std::string(status.message())));
   }
   return absl::OkStatus();
 }

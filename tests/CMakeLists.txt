@@ -68,3 +68,10 @@ crowdrl_test(metrics_test integration
   SOURCES integration/metrics_test.cc
   LIBS absl::strings)
 add_dependencies(metrics_test crowdrl)
+crowdrl_test(experiments_test unit
+  SOURCES experiments/grid_test.cc experiments/render_test.cc experiments/report_test.cc
+  LIBS crowdrl_experiments crowdrl_env crowdrl_common absl::strings)
+crowdrl_test(experiments_cli_test integration
+  SOURCES integration/experiments_cli_test.cc
+  LIBS absl::strings)
+add_dependencies(experiments_cli_test crowdrl)

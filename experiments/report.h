@@ -1,0 +1,53 @@
+// `crowdrl report`: one Markdown (figures as SVG files beside it) or
+// self-contained HTML document about run and grid directories, with tables
+// shaped like the paper's Tables 1-3 next to its published numbers, training
+// curves and rendered episodes.
+#ifndef CROWDRL_EXPERIMENTS_REPORT_H_
+#define CROWDRL_EXPERIMENTS_REPORT_H_
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "crowdrl/v1/config.pb.h"
+
+namespace crowdrl::experiments {
+
+// What the report knows about one training run directory.
+struct RunInfo {
+  std::string dir;
+  v1::RunConfig config;     // config.textproto
+  std::string method;       // e.g. "Const vel + HH Attn With Ours"
+  std::string checkpoint;   // newest checkpoint ("" if none)
+};
+
+// The method name of a config in the paper's vocabulary: "DS-RNN" (policy
+// dsrnn), "<Const vel|Truth> + HH Attn" (predictor const_vel / truth),
+// "HH Attn, no prediction" (predictor none); "TGRF" for reward tgrf (with
+// the network in brackets unless it is Const vel + HH Attn), " With Ours"
+// appended for reward adaptive.
+std::string MethodName(const v1::RunConfig& config);
+
+struct ReportOptions {
+  // Run directories (crowdrl train: config.textproto, curves.csv, eval.json,
+  // optionally density.json from `crowdrl eval --humans=...`) and grid
+  // directories (crowdrl grid: grid.txt, grid.csv, heatmaps).
+  std::vector<std::string> dirs;
+  std::string out_path;  // report.md or report.html
+  bool html = false;
+  int render_episodes = 1;  // per method
+  // Renders test case `index` of a run as SVG (the CLI supplies it: it needs
+  // the learned policy); may be empty, then no episodes are drawn.
+  std::function<absl::StatusOr<std::string>(const RunInfo& run, int index)> render_episode;
+};
+
+// Writes the report (and, for Markdown, <out stem>_files/*.svg). Returns the
+// paths written.
+absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& options);
+
+}  // namespace crowdrl::experiments
+
+#endif  // CROWDRL_EXPERIMENTS_REPORT_H_

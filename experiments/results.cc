@@ -1,0 +1,186 @@
+#include "experiments/results.h"
+
+#include <algorithm>
+#include <numeric>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
+#include "common/files.h"
+#include "common/status_macros.h"
+#include "google/protobuf/util/json_util.h"
+
+namespace crowdrl::experiments {
+
+double JsonObject::Number(const std::string& key) const {
+  const auto it = s_.fields().find(key);
+  if (it == s_.fields().end() || !it->second.has_number_value()) return std::nan("");
+  return it->second.number_value();
+}
+
+std::string JsonObject::String(const std::string& key) const {
+  const auto it = s_.fields().find(key);
+  if (it == s_.fields().end() || !it->second.has_string_value()) return "";
+  return it->second.string_value();
+}
+
+std::vector<JsonObject> JsonObject::Objects(const std::string& key) const {
+  std::vector<JsonObject> out;
+  const auto it = s_.fields().find(key);
+  if (it == s_.fields().end() || !it->second.has_list_value()) return out;
+  for (const google::protobuf::Value& v : it->second.list_value().values()) {
+    if (v.has_struct_value()) out.emplace_back(v.struct_value());
+  }
+  return out;
+}
+
+absl::StatusOr<JsonObject> ParseJsonObject(const std::string& text, const std::string& source) {
+  google::protobuf::Struct s;
+  const auto status = google::protobuf::util::JsonStringToMessage(text, &s);
+  if (!status.ok()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(source, ": not a JSON object: ", std::string(status.message())));
+  }
+  return JsonObject(std::move(s));
+}
+
+absl::StatusOr<JsonObject> ReadJsonObject(const std::string& path) {
+  CROWDRL_ASSIGN_OR_RETURN(const std::string text, ReadFileToString(path));
+  return ParseJsonObject(text, path);
+}
+
+const char* MetricJsonKey(Metric m) {
+  switch (m) {
+    case kSr: return "success_rate";
+    case kCollision: return "collision_rate";
+    case kTimeout: return "timeout_rate";
+    case kNt: return "navigation_time_s";
+    case kPl: return "path_length_m";
+    case kItr: return "intrusion_time_ratio";
+    case kSd: return "social_distance_m";
+    case kReturn: return "mean_return";
+    case kNumMetrics: break;
+  }
+  return "";
+}
+
+const char* MetricLabel(Metric m) {
+  switch (m) {
+    case kSr: return "SR (%)";
+    case kCollision: return "collision (%)";
+    case kTimeout: return "timeout (%)";
+    case kNt: return "NT (s)";
+    case kPl: return "PL (m)";
+    case kItr: return "ITR (%)";
+    case kSd: return "SD (m)";
+    case kReturn: return "return";
+    case kNumMetrics: break;
+  }
+  return "";
+}
+
+double MetricDisplay(Metric m, double value) {
+  switch (m) {
+    case kSr:
+    case kCollision:
+    case kTimeout:
+    case kItr:
+      return 100.0 * value;
+    default:
+      return value;
+  }
+}
+
+absl::StatusOr<EvalFile> ReadEvalFile(const std::string& path) {
+  CROWDRL_ASSIGN_OR_RETURN(const JsonObject json, ReadJsonObject(path));
+  EvalFile file;
+  file.robot_policy = json.String("robot_policy");
+  file.protocol = json.String("protocol");
+  file.cases = static_cast<int>(json.Number("cases"));
+  for (const JsonObject& r : json.Objects("results")) {
+    EvalRow row;
+    row.humans = static_cast<int>(r.Number("humans"));
+    row.density_per_m2 = r.Number("density_per_m2");
+    row.episodes = static_cast<int>(r.Number("episodes"));
+    for (int m = 0; m < kNumMetrics; ++m) {
+      row.m[m] = r.Number(MetricJsonKey(static_cast<Metric>(m)));
+    }
+    if (row.humans < 0 || !std::isfinite(row.m[kSr])) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, ": a results[] entry lacks humans or success_rate"));
+    }
+    file.rows.push_back(row);
+  }
+  if (file.rows.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat(path, ": no results[] entries"));
+  }
+  return file;
+}
+
+Spread SpreadOf(const std::vector<double>& values) {
+  std::vector<double> v;
+  for (double x : values) {
+    if (std::isfinite(x)) v.push_back(x);
+  }
+  Spread s;
+  s.n = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / s.n;
+  s.min = *std::min_element(v.begin(), v.end());
+  s.max = *std::max_element(v.begin(), v.end());
+  if (s.n >= 2) {
+    double ss = 0.0;
+    for (double x : v) ss += (x - s.mean) * (x - s.mean);
+    s.stddev = std::sqrt(ss / (s.n - 1));
+  }
+  return s;
+}
+
+std::string FormatSpread(Metric m, const Spread& s) {
+  if (s.n == 0) return "-";
+  const bool percent = MetricDisplay(m, 1.0) != 1.0;
+  const char* format = percent ? "%.1f" : "%.2f";
+  std::string out = absl::StrFormat(format, MetricDisplay(m, s.mean));
+  if (s.n >= 2) {
+    absl::StrAppend(&out, " ± ", absl::StrFormat(format, MetricDisplay(m, s.stddev)));
+  }
+  return out;
+}
+
+absl::StatusOr<Curves> ReadCurves(const std::string& path) {
+  CROWDRL_ASSIGN_OR_RETURN(const std::string text, ReadFileToString(path));
+  Curves curves;
+  int line_no = 0;
+  for (absl::string_view line : absl::StrSplit(text, '\n')) {
+    ++line_no;
+    if (absl::StripAsciiWhitespace(line).empty()) continue;
+    std::vector<std::string> cells = absl::StrSplit(line, ',');
+    if (curves.header.empty()) {
+      curves.header = cells;
+      for (const std::string& name : cells) curves.columns[name];
+      continue;
+    }
+    if (cells.size() != curves.header.size()) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ":", line_no, ": expected ",
+                                                     curves.header.size(), " columns, got ",
+                                                     cells.size()));
+    }
+    for (size_t c = 0; c < cells.size(); ++c) {
+      double v = std::nan("");  // empty: undefined (e.g. no episode ended in that update)
+      if (!cells[c].empty() && !absl::SimpleAtod(cells[c], &v)) {
+        return absl::InvalidArgumentError(absl::StrCat(path, ":", line_no, ": column ",
+                                                       curves.header[c], " is not a number: \"",
+                                                       cells[c], "\""));
+      }
+      curves.columns[curves.header[c]].push_back(v);
+    }
+    ++curves.rows;
+  }
+  if (curves.header.empty()) return absl::InvalidArgumentError(absl::StrCat(path, ": empty"));
+  return curves;
+}
+
+}  // namespace crowdrl::experiments

@@ -1,0 +1,88 @@
+// Reading the result files of runs (eval.json, summary.json, curves.csv) and
+// aggregating evaluation metrics over seeds: the data layer under
+// `crowdrl grid` and `crowdrl report`.
+#ifndef CROWDRL_EXPERIMENTS_RESULTS_H_
+#define CROWDRL_EXPERIMENTS_RESULTS_H_
+
+#include <array>
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "google/protobuf/struct.pb.h"
+
+namespace crowdrl::experiments {
+
+// A parsed JSON object (protobuf's Struct: numbers are doubles).
+class JsonObject {
+ public:
+  JsonObject() = default;
+  explicit JsonObject(google::protobuf::Struct s) : s_(std::move(s)) {}
+  bool Has(const std::string& key) const { return s_.fields().contains(key); }
+  // NaN when absent, null or not a number.
+  double Number(const std::string& key) const;
+  // "" when absent or not a string.
+  std::string String(const std::string& key) const;
+  // The elements of an array of objects (empty when absent).
+  std::vector<JsonObject> Objects(const std::string& key) const;
+  const google::protobuf::Struct& proto() const { return s_; }
+
+ private:
+  google::protobuf::Struct s_;
+};
+
+absl::StatusOr<JsonObject> ParseJsonObject(const std::string& text, const std::string& source);
+absl::StatusOr<JsonObject> ReadJsonObject(const std::string& path);
+
+// The metrics of one evaluation at one human count, as in eval.json. Rates
+// and ITR in [0, 1]; NaN where undefined (NT/PL without successes, SD
+// without intrusions).
+enum Metric { kSr, kCollision, kTimeout, kNt, kPl, kItr, kSd, kReturn, kNumMetrics };
+struct EvalRow {
+  int humans = 0;
+  double density_per_m2 = 0.0;
+  int episodes = 0;
+  std::array<double, kNumMetrics> m{};
+};
+struct EvalFile {
+  std::string robot_policy;
+  std::string protocol;
+  int cases = 0;
+  std::vector<EvalRow> rows;  // one per human count, in file order
+};
+absl::StatusOr<EvalFile> ReadEvalFile(const std::string& path);
+
+// The column key in eval.json, and a short label ("SR", "NT (s)", ...).
+const char* MetricJsonKey(Metric m);
+const char* MetricLabel(Metric m);
+// The paper's display: rates and ITR as %, others as is.
+double MetricDisplay(Metric m, double value);
+
+// Mean and spread of a metric over seeds; values that are NaN (undefined)
+// are left out, n counts the defined ones.
+struct Spread {
+  int n = 0;
+  double mean = std::nan("");
+  double stddev = std::nan("");  // sample standard deviation (n - 1); NaN for n < 2
+  double min = std::nan("");
+  double max = std::nan("");
+};
+Spread SpreadOf(const std::vector<double>& values);
+
+// "84.0 ± 3.1" (display units, one decimal for %, two otherwise), "84.0" for
+// one value, "-" for none.
+std::string FormatSpread(Metric m, const Spread& s);
+
+// curves.csv of a run: the columns by name.
+struct Curves {
+  std::vector<std::string> header;
+  std::map<std::string, std::vector<double>> columns;
+  size_t rows = 0;
+};
+absl::StatusOr<Curves> ReadCurves(const std::string& path);
+
+}  // namespace crowdrl::experiments
+
+#endif  // CROWDRL_EXPERIMENTS_RESULTS_H_

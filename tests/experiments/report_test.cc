@@ -1,0 +1,158 @@
+// Reports from small fixture runs: Table 1/2/3-shaped tables with the
+// paper's numbers, curves and episodes as SVG, Markdown and HTML.
+#include "experiments/report.h"
+
+#include <filesystem>
+
+#include "absl/strings/str_cat.h"
+#include "common/config.h"
+#include "experiments/grid.h"
+#include "gtest/gtest.h"
+#include "tests/experiments/fixtures.h"
+#include "tests/experiments/xml_check.h"
+#include "tests/test_util.h"
+
+namespace crowdrl::experiments {
+namespace {
+
+using ::crowdrl::testing::FixtureEvalJson;
+using ::crowdrl::testing::FixtureEvalRow;
+using ::crowdrl::testing::ReadFileOrDie;
+using ::crowdrl::testing::WriteOrDie;
+
+// A finished `crowdrl train` run directory.
+std::string FixtureRun(const std::string& root, const std::string& name,
+                       const std::vector<std::string>& sets, double sr, bool density) {
+  const std::string dir = root + "/" + name;
+  std::filesystem::create_directories(dir + "/checkpoints");
+  auto config = LoadRunConfig("", sets);
+  EXPECT_TRUE(config.ok()) << config.status();
+  WriteOrDie(dir + "/config.textproto", ConfigToText(*config));
+  WriteOrDie(dir + "/curves.csv", crowdrl::testing::FixtureCurves(30));
+  WriteOrDie(dir + "/checkpoints/ckpt-000000030.pt", "not read by the report itself");
+  FixtureEvalRow row;
+  row.sr = sr;
+  WriteOrDie(dir + "/eval.json", FixtureEvalJson({row}, 500));
+  if (density) {
+    std::vector<FixtureEvalRow> rows;
+    for (int h : {10, 15, 20, 25, 30}) rows.push_back({h, sr - 0.01 * (h - 20), 18, 23, 0.03, 0.4});
+    WriteOrDie(dir + "/density.json", FixtureEvalJson(rows, 500));
+  }
+  return dir;
+}
+
+TEST(MethodNameTest, PaperVocabulary) {
+  auto name = [](const std::vector<std::string>& sets) {
+    return MethodName(*LoadRunConfig("", sets));
+  };
+  EXPECT_EQ(name({"env.predictor=const_vel", "reward.kind=crowdnav"}), "Const vel + HH Attn");
+  EXPECT_EQ(name({"env.predictor=truth", "reward.kind=adaptive"}), "Truth + HH Attn With Ours");
+  EXPECT_EQ(name({"policy.kind=dsrnn", "env.predictor=none", "reward.kind=crowdnav"}), "DS-RNN");
+  EXPECT_EQ(name({"env.predictor=const_vel", "reward.kind=tgrf"}), "TGRF");
+  EXPECT_EQ(name({"env.predictor=truth", "reward.kind=tgrf"}), "TGRF (Truth + HH Attn)");
+}
+
+class ReportTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = crowdrl::testing::MakeTempDir("report");
+    base_ = FixtureRun(root_, "base_s1", {"reward.kind=crowdnav", "seed=1"}, 0.40, true);
+    base2_ = FixtureRun(root_, "base_s2", {"reward.kind=crowdnav", "seed=2"}, 0.60, false);
+    ours_ = FixtureRun(root_, "ours_s1", {"reward.kind=adaptive", "seed=1"}, 0.70, true);
+    // A 2 x 1 sigma x lambda grid with one finished cell.
+    grid_ = root_ + "/grid";
+    const std::vector<GridParam> params = {{"reward.adaptive.sigma", {"6", "8"}},
+                                           {"reward.adaptive.decay_rate", {"0.1"}}};
+    const auto cells = ExpandGrid(params, 1, 0);
+    ASSERT_TRUE(cells.ok());
+    std::filesystem::create_directories(grid_ + "/cells/" + (*cells)[1].DirName());
+    WriteOrDie(grid_ + "/grid.txt", GridDescription(params, 1, 0, "seed: 0\n"));
+    WriteOrDie(grid_ + "/base_config.textproto", "reward { kind: \"adaptive\" }\n");
+    const std::string cell = grid_ + "/cells/" + (*cells)[1].DirName();
+    WriteOrDie(cell + "/eval.json", FixtureEvalJson({FixtureEvalRow{20, 0.85}}));
+    WriteOrDie(cell + "/cell.json", "{}");
+    ASSERT_TRUE(WriteGridResults(grid_, params, *cells).ok());
+  }
+  ReportOptions Options(const std::string& out) {
+    ReportOptions o;
+    o.dirs = {base_, base2_, ours_, grid_};
+    o.out_path = out;
+    o.render_episode = [this](const RunInfo& run, int index) -> absl::StatusOr<std::string> {
+      rendered_.push_back(absl::StrCat(run.method, "#", index));
+      return std::string("<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"/>\n");
+    };
+    return o;
+  }
+  std::string root_, base_, base2_, ours_, grid_;
+  std::vector<std::string> rendered_;
+};
+
+TEST_F(ReportTest, MarkdownTablesBesideThePaperAndFigureFiles) {
+  const auto written = WriteReport(Options(root_ + "/out/report.md"));
+  ASSERT_TRUE(written.ok()) << written.status();
+  const std::string md = ReadFileOrDie(root_ + "/out/report.md");
+  // Table 1: two seeds of the baseline (SR 40 %, 60 %), one of ours; the
+  // paper's Const vel + HH Attn (79.0) and With Ours (92.0) rows beside.
+  EXPECT_NE(md.find("| Const vel + HH Attn | 20 | 2 | 50.0 ± 14.1 | 20.00 ± 0.00 | 22.00 ± 0.00 | "
+                    "5.0 ± 0.0 | 0.40 ± 0.00 | 79.0 | 23.48 | 28.70 | 3.7 | 0.43 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Const vel + HH Attn With Ours | 20 | 1 | 70.0 |"), std::string::npos);
+  EXPECT_NE(md.find("| 92.0 | 16.98 | 22.66 | 5.8 | 0.41 |"), std::string::npos);
+  // Table 2: density rows, ours beside the paper's "Ours" (30 humans: 82.0).
+  EXPECT_NE(md.find("| 30 | 0.208 | Const vel + HH Attn With Ours | 1 | 60.0 | 18.00 | 23.00 | 3.0 | Ours |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Ours | 82.0 | 20.83 | 25.48 | 6.7 |"), std::string::npos);
+  EXPECT_NE(md.find("| 30 | 0.208 | Const vel + HH Attn | 1 | 30.0 | 18.00 | 23.00 | 3.0 | "
+                    "GST + HH Attn | 75.0 |"),
+            std::string::npos);
+  // Table 3: the finished cell and the paper's sigma 8, lambda 0.1 (93.0);
+  // the unfinished one as "-".
+  EXPECT_NE(md.find("| 8 | 0.1 | 20 | 1/1 | 85.0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 93.0 | 18.58 | 24.83 | 3.7 | 0.44 |"), std::string::npos);
+  EXPECT_NE(md.find("| 6 | 0.1 | 20 | 0/1 | - |"), std::string::npos);
+  // Figures: curves, heatmaps and one episode per method.
+  EXPECT_EQ(rendered_, (std::vector<std::string>{"Const vel + HH Attn#0",
+                                                 "Const vel + HH Attn With Ours#0"}));
+  for (const std::string& f : *written) {
+    if (f.size() > 4 && f.substr(f.size() - 4) == ".svg") {
+      EXPECT_EQ(crowdrl::testing::CheckXml(ReadFileOrDie(f)), "") << f;
+      const std::string name = std::filesystem::path(f).filename().string();
+      EXPECT_NE(md.find("(report_files/" + name + ")"), std::string::npos) << name;
+    }
+  }
+  EXPECT_TRUE(std::filesystem::exists(root_ + "/out/report_files/curves.svg"));
+  EXPECT_TRUE(std::filesystem::exists(root_ + "/out/report_files/grid_heatmap_sr.svg"));
+}
+
+TEST_F(ReportTest, HtmlIsOneFileWithInlineSvg) {
+  ReportOptions o = Options(root_ + "/report.html");
+  o.html = true;
+  const auto written = WriteReport(o);
+  ASSERT_TRUE(written.ok()) << written.status();
+  EXPECT_EQ(written->size(), 1u);
+  const std::string html = ReadFileOrDie(root_ + "/report.html");
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(html.find("<td>50.0 ± 14.1</td>"), std::string::npos);
+  EXPECT_GE(static_cast<int>(std::count(html.begin(), html.end(), '\n')), 10);
+  EXPECT_EQ(html.find("<?xml"), std::string::npos);  // prologs stripped when inlined
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(root_ + "/report_files"));
+}
+
+TEST_F(ReportTest, ErrorsNameTheDirectory) {
+  ReportOptions o = Options(root_ + "/r.md");
+  o.dirs = {root_ + "/nothing_here"};
+  const auto missing = WriteReport(o);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("nothing_here"), std::string::npos);
+  WriteOrDie(base_ + "/eval.json", "{ not json");
+  o.dirs = {base_};
+  const auto broken = WriteReport(o);
+  ASSERT_FALSE(broken.ok());
+  EXPECT_NE(broken.status().message().find("eval.json"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace crowdrl::experiments
