@@ -77,20 +77,6 @@ std::string UtcNow() {
   return buf;
 }
 
-std::string NewestCheckpoint(const std::string& cell_dir) {
-  std::vector<std::string> files;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(cell_dir + "/checkpoints", ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.rfind("ckpt-", 0) == 0 && name.size() > 3 &&
-        name.compare(name.size() - 3, 3, ".pt") == 0) {
-      files.push_back(e.path().string());
-    }
-  }
-  std::sort(files.begin(), files.end());
-  return files.empty() ? std::string() : files.back();
-}
-
 struct GridRun {
   std::string out;
   std::string base_config_path;
@@ -141,7 +127,7 @@ absl::Status RunCell(GridRun& run, const GridCell& cell, const CellLock& lock) {
     if (StopRequested()) return absl::CancelledError("stopped");
   }
   const double train_s = SecondsSince(start);
-  const std::string checkpoint = NewestCheckpoint(dir);
+  const std::string checkpoint = experiments::NewestCheckpoint(dir);
   if (checkpoint.empty()) {
     return absl::InternalError(absl::StrCat("training left no checkpoint in ", dir));
   }

@@ -140,12 +140,7 @@ CellState InspectCell(const std::string& cell_dir, int64_t budget_env_steps) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::is_regular_file(cell_dir + "/cell.json", ec)) return CellState::kDone;
-  bool has_checkpoint = false;
-  for (const auto& entry : fs::directory_iterator(cell_dir + "/checkpoints", ec)) {
-    const std::string name = entry.path().filename().string();
-    if (absl::StartsWith(name, "ckpt-") && absl::EndsWith(name, ".pt")) has_checkpoint = true;
-  }
-  if (!has_checkpoint) return CellState::kNew;
+  if (NewestCheckpoint(cell_dir).empty()) return CellState::kNew;
   // A finished run: its summary says "ok" and the budget was reached. A run
   // stopped by a signal also writes "ok", with fewer env steps.
   const absl::StatusOr<JsonObject> summary = ReadJsonObject(cell_dir + "/summary.json");

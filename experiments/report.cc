@@ -203,14 +203,7 @@ absl::StatusOr<Run> ReadRun(const std::string& dir) {
   run.info.dir = dir;
   CROWDRL_ASSIGN_OR_RETURN(run.info.config, LoadRunConfig(dir + "/config.textproto", {}));
   run.info.method = MethodName(run.info.config);
-  std::vector<std::string> ckpts;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir + "/checkpoints", ec)) {
-    const std::string n = e.path().filename().string();
-    if (absl::StartsWith(n, "ckpt-") && absl::EndsWith(n, ".pt")) ckpts.push_back(e.path().string());
-  }
-  std::sort(ckpts.begin(), ckpts.end());
-  if (!ckpts.empty()) run.info.checkpoint = ckpts.back();
+  run.info.checkpoint = NewestCheckpoint(dir);
   if (fs::exists(dir + "/eval.json")) {
     CROWDRL_ASSIGN_OR_RETURN(run.eval, ReadEvalFile(dir + "/eval.json"));
   }

@@ -1,12 +1,14 @@
 #include "experiments/results.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <numeric>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_split.h"
 #include "common/files.h"
@@ -181,6 +183,19 @@ absl::StatusOr<Curves> ReadCurves(const std::string& path) {
   }
   if (curves.header.empty()) return absl::InvalidArgumentError(absl::StrCat(path, ": empty"));
   return curves;
+}
+
+std::string NewestCheckpoint(const std::string& run_dir) {
+  std::string newest;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(run_dir + "/checkpoints", ec)) {
+    const std::string name = e.path().filename().string();
+    if (absl::StartsWith(name, "ckpt-") && absl::EndsWith(name, ".pt") &&
+        (newest.empty() || e.path().string() > newest)) {
+      newest = e.path().string();
+    }
+  }
+  return newest;
 }
 
 }  // namespace crowdrl::experiments

@@ -83,6 +83,10 @@ struct Curves {
 };
 absl::StatusOr<Curves> ReadCurves(const std::string& path);
 
+// The newest checkpoint of a run directory (<run_dir>/checkpoints/ckpt-<9
+// digit updates>.pt, the learner's naming), "" when there is none.
+std::string NewestCheckpoint(const std::string& run_dir);
+
 }  // namespace crowdrl::experiments
 
 #endif  // CROWDRL_EXPERIMENTS_RESULTS_H_
