@@ -235,6 +235,49 @@ const char* Table2Family(const v1::RunConfig& c) {
   return "GST + HH Attn";
 }
 
+// Training curves of a grid, like the paper's Figs. 5-6: one panel per value
+// of the first parameter, one line per value of the others (seed 0 of each
+// combination), episode return against env steps.
+absl::Status GridCurves(Writer& w, const std::string& dir, const GridSpec& spec,
+                        const std::vector<GridCell>& cells) {
+  std::vector<std::pair<std::vector<Series>, PlotOptions>> plots;
+  for (const std::string& first : spec.params[0].values) {
+    std::vector<Series> series;
+    for (const GridCell& cell : cells) {
+      if (cell.seed_index != 0 || cell.assignments[0].second != first) continue;
+      const std::string path = absl::StrCat(dir, "/cells/", cell.DirName(), "/curves.csv");
+      if (!fs::exists(path)) continue;
+      CROWDRL_ASSIGN_OR_RETURN(const Curves curves, ReadCurves(path));
+      if (!curves.columns.count("mean_return") || !curves.columns.count("env_steps")) continue;
+      std::vector<std::string> rest;
+      for (size_t p = 1; p < cell.assignments.size(); ++p) {
+        const std::string& path_p = cell.assignments[p].first;
+        rest.push_back(absl::StrCat(path_p.substr(path_p.rfind('.') + 1), "=",
+                                    cell.assignments[p].second));
+      }
+      Series s;
+      s.name = rest.empty() ? first : absl::StrJoin(rest, " ");
+      s.x = curves.columns.at("env_steps");
+      s.y = Smooth(curves.columns.at("mean_return"), kSmoothUpdates);
+      Thin(&s, kMaxPlotPoints);
+      series.push_back(std::move(s));
+    }
+    if (series.empty()) continue;
+    PlotOptions o;
+    const std::string& p0 = spec.params[0].path;
+    o.title = absl::StrCat("episode return, ", p0.substr(p0.rfind('.') + 1), " = ", first);
+    o.x_label = "env steps";
+    o.width = 460;
+    o.height = 300;
+    plots.emplace_back(std::move(series), o);
+  }
+  if (plots.empty()) return absl::OkStatus();
+  return w.Figure(absl::StrCat(SafeName(fs::path(dir).filename().string()), "_curves"),
+                  PlotGrid(plots, 2),
+                  absl::StrCat("training return of the cells of ", dir, " (moving average of ",
+                               kSmoothUpdates, " updates)"));
+}
+
 // Table 3 (or a generic grid table) and the heatmaps of one grid directory.
 absl::Status GridSection(Writer& w, const std::string& dir) {
   CROWDRL_ASSIGN_OR_RETURN(const std::string text, ReadFileToString(dir + "/grid.txt"));
@@ -301,6 +344,7 @@ absl::Status GridSection(Writer& w, const std::string& dir) {
     t.rows.push_back(std::move(row));
   }
   w.Emit(t);
+  CROWDRL_RETURN_IF_ERROR(GridCurves(w, dir, spec, cells));
   for (const char* name : {"heatmap_sr", "heatmap_itr"}) {
     const std::string path = absl::StrCat(dir, "/", name, ".svg");
     if (!fs::exists(path)) continue;

@@ -71,6 +71,7 @@ class ReportTest : public ::testing::Test {
     const std::string cell = grid_ + "/cells/" + (*cells)[1].DirName();
     WriteOrDie(cell + "/eval.json", FixtureEvalJson({FixtureEvalRow{20, 0.85}}));
     WriteOrDie(cell + "/cell.json", "{}");
+    WriteOrDie(cell + "/curves.csv", crowdrl::testing::FixtureCurves(5));
     ASSERT_TRUE(WriteGridResults(grid_, params, *cells).ok());
   }
   ReportOptions Options(const std::string& out) {
@@ -124,6 +125,11 @@ TEST_F(ReportTest, MarkdownTablesBesideThePaperAndFigureFiles) {
   }
   EXPECT_TRUE(std::filesystem::exists(root_ + "/out/report_files/curves.svg"));
   EXPECT_TRUE(std::filesystem::exists(root_ + "/out/report_files/grid_heatmap_sr.svg"));
+  // The grid's curves: one panel per sigma with a curve (only sigma 8 has one).
+  const std::string curves = ReadFileOrDie(root_ + "/out/report_files/grid_curves.svg");
+  EXPECT_NE(curves.find("sigma = 8"), std::string::npos);
+  EXPECT_EQ(curves.find("sigma = 6"), std::string::npos);
+  EXPECT_NE(curves.find("decay_rate=0.1"), std::string::npos);
 }
 
 TEST_F(ReportTest, HtmlIsOneFileWithInlineSvg) {
