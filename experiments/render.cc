@@ -143,13 +143,22 @@ std::string RenderEpisodeSvg(const EpisodeTrace& trace, const EpisodeSvgOptions&
                             trace.episode_return);
   svg.Text(w / 2, 26, title, 14, "middle", "font-weight=\"bold\"");
   // Paths: humans grey, robot yellow; start and goal marked.
+  // A human that reached its goal is replaced elsewhere: its path breaks
+  // where it moved further in one step than any human can walk.
+  const double max_step = 2.0 * trace.time_step * 1.5 + 0.5;  // m
   for (size_t i = 0; i < n; ++i) {
     std::vector<double> xs, ys;
-    for (const EpisodeFrame& f : trace.frames) {
-      xs.push_back(view.X(f.humans[i].x()));
-      ys.push_back(view.Y(f.humans[i].y()));
+    for (size_t t = 0; t < frames; ++t) {
+      const Eigen::Vector2d& p = trace.frames[t].humans[i];
+      if (t > 0 && (p - trace.frames[t - 1].humans[i]).norm() > max_step) {
+        if (xs.size() >= 2) svg.Polyline(xs, ys, "#c8c8c8", 1.0);
+        xs.clear();
+        ys.clear();
+      }
+      xs.push_back(view.X(p.x()));
+      ys.push_back(view.Y(p.y()));
     }
-    svg.Polyline(xs, ys, "#c8c8c8", 1.0);
+    if (xs.size() >= 2) svg.Polyline(xs, ys, "#c8c8c8", 1.0);
   }
   {
     std::vector<double> xs, ys;

@@ -132,7 +132,7 @@ std::string TickLabel(double v) {
 // Draws one plot into `svg` at offset (ox, oy).
 void DrawPlot(Svg& svg, double ox, double oy, const std::vector<Series>& series,
               const PlotOptions& o) {
-  const double left = 58, right = 12, top = 28, bottom = 42;
+  const double left = 58, right = 24, top = 28, bottom = 42;
   const double pw = o.width - left - right, ph = o.height - top - bottom;
   double xlo = std::numeric_limits<double>::infinity(), xhi = -xlo, ylo = xlo, yhi = -xlo;
   for (const Series& s : series) {
@@ -224,21 +224,26 @@ std::string PlotGrid(const std::vector<std::pair<std::vector<Series>, PlotOption
 std::string Heatmap(const std::vector<std::vector<double>>& values,
                     const std::vector<std::string>& row_names,
                     const std::vector<std::string>& column_names, const HeatmapOptions& o) {
-  const double left = 90, top = 56, c = o.cell;
+  const double left = 100, top = 74, c = o.cell;
   const size_t rows = row_names.size(), cols = column_names.size();
-  Svg svg(left + c * static_cast<double>(cols) + 20, top + c * static_cast<double>(rows) + 20);
+  const double grid_w = c * static_cast<double>(cols), grid_h = c * static_cast<double>(rows);
+  // Wide enough for the title and the column label (about 7 px a character).
+  const double text_w =
+      7.0 * static_cast<double>(std::max(o.title.size(), o.column_label.size())) + 40;
+  const double width = std::max(left + grid_w + 20, text_w);
+  Svg svg(width, top + grid_h + 20);
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& row : values) {
     for (double v : row) {
       if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
     }
   }
-  svg.Text(left + c * static_cast<double>(cols) / 2, 18, o.title, 13, "middle",
-           "font-weight=\"bold\"");
-  svg.Text(left + c * static_cast<double>(cols) / 2, 38, o.column_label, 11, "middle");
-  svg.Text(12, top - 8, o.row_label, 11, "start");
+  svg.Text(width / 2, 20, o.title, 13, "middle", "font-weight=\"bold\"");
+  svg.Text(left + grid_w / 2, 42, o.column_label, 11, "middle");
+  svg.Text(16, top + grid_h / 2, o.row_label, 11, "middle",
+           absl::StrCat("transform=\"rotate(-90 16 ", Num(top + grid_h / 2), ")\""));
   for (size_t j = 0; j < cols; ++j) {
-    svg.Text(left + c * (static_cast<double>(j) + 0.5), top - 6, column_names[j], 11, "middle");
+    svg.Text(left + c * (static_cast<double>(j) + 0.5), top - 10, column_names[j], 11, "middle");
   }
   for (size_t i = 0; i < rows; ++i) {
     const double y = top + c * static_cast<double>(i);
