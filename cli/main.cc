@@ -3,6 +3,7 @@
 //           eval | bench env | bench learner | bench train | config
 // `crowdrl <command> --help` lists that command's flags; `--set
 // path.to.field=value` (repeatable) overrides any config field.
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -189,6 +190,13 @@ int Main(int argc, char** argv) {
       command = &c;
       break;
     }
+  }
+  if (command == nullptr && words.empty() &&
+      std::any_of(rest.begin() + 1, rest.end(),
+                  [](const char* a) { return std::strcmp(a, "--helpfull") == 0; })) {
+    // Every flag of the binary, by abseil (it prints and exits).
+    int rest_argc = static_cast<int>(rest.size());
+    absl::ParseCommandLine(rest_argc, rest.data());
   }
   if (command == nullptr) {
     if (help || words.empty()) {

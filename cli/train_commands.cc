@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "absl/flags/flag.h"
+#include "google/protobuf/util/message_differencer.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
@@ -77,23 +78,38 @@ std::function<void(const learner::LearnerProgress&)> ProgressPrinter(const std::
 }
 
 // The run config: on --resume with a checkpoint in run_dir, the checkpoint's
-// config with --set on top; else default < --config < --set < extra.
+// config with --set on top (a --config must describe that same config); else
+// default < --config < --set < extra.
 absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
                                            const std::string& run_dir,
                                            const std::vector<std::string>& extra) {
   if (absl::GetFlag(FLAGS_resume)) {
     const std::optional<std::string> latest = learner::LatestCheckpoint(run_dir);
     if (latest.has_value()) {
-      if (!absl::GetFlag(FLAGS_config).empty()) {
-        return absl::InvalidArgumentError(
-            "--resume continues with the checkpoint's config; change it with --set, not "
-            "--config");
-      }
       CROWDRL_ASSIGN_OR_RETURN(const learner::CheckpointContents stored,
                                learner::LoadCheckpoint(*latest));
       std::vector<std::string> overrides = context.overrides;
       overrides.insert(overrides.end(), extra.begin(), extra.end());
-      return OverrideRunConfig(stored.config, overrides);
+      CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig resumed, OverrideRunConfig(stored.config, overrides));
+      if (!absl::GetFlag(FLAGS_config).empty()) {
+        // A restarted container passes the same --config again: accepted when
+        // it describes the run being resumed (the actor split aside).
+        CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig given, LoadConfig(context, extra));
+        v1::RunConfig a = resumed;
+        a.mutable_distributed()->clear_envs_per_actor();
+        given.mutable_distributed()->clear_envs_per_actor();
+        std::string diff;
+        google::protobuf::util::MessageDifferencer differ;
+        differ.ReportDifferencesToString(&diff);
+        if (!differ.Compare(given, a)) {
+          return absl::InvalidArgumentError(absl::StrCat(
+              "--resume continues with the checkpoint's config (", *latest,
+              "), and --config differs from it; change the run with --set, or drop --config. "
+              "Differences (--config first):\n",
+              diff));
+        }
+      }
+      return resumed;
     }
   }
   return LoadConfig(context, extra);

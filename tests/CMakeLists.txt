@@ -75,3 +75,7 @@ crowdrl_test(experiments_cli_test integration
   SOURCES integration/experiments_cli_test.cc
   LIBS absl::strings)
 add_dependencies(experiments_cli_test crowdrl)
+crowdrl_test(deploy_files_test integration
+  SOURCES deploy/deploy_files_test.cc
+  LIBS absl::strings)
+add_dependencies(deploy_files_test crowdrl)

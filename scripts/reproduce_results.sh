@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Regenerates every number and figure of docs/results.md (reduced budgets; about
+# 2 hours on 2 cores). Usage: scripts/reproduce_results.sh [OUT_DIR]
+# (default runs/results). Needs a built crowdrl (scripts/setup.sh builds it).
+# Each step is skipped when its output exists, so an interrupted run continues.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+CROWDRL=${CROWDRL:-build/cli/crowdrl}
+OUT=${1:-runs/results}
+mkdir -p "$OUT" docs/figures
+# The budget knobs (configs/paper/*.textproto headers): the small HH Attn
+# network, a larger learning rate, 1 M env steps instead of 20 M.
+KNOBS=(--set policy.kind=lite --set ppo.lr=3e-4)
+
+# Table 1: Const vel + HH Attn with the crowdnav reward and with ours, 2 seeds.
+for cfg in constvel_hhattn_crowdnav constvel_hhattn_ours; do
+  for seed in 1 2; do
+    run="$OUT/t1/constvel_${cfg#constvel_hhattn_}_s$seed"
+    [ -f "$run/eval.json" ] && continue
+    if ls "$run"/checkpoints/ckpt-*.pt >/dev/null 2>&1; then
+      start=(--resume)  # continue an interrupted run with its stored config
+    else
+      start=(--config=configs/paper/$cfg.textproto)
+    fi
+    "$CROWDRL" train "${start[@]}" "${KNOBS[@]}" \
+      --set ppo.total_env_steps=1000000 --set seed=$seed --run_dir="$run"
+  done
+done
+
+# Table 2: the density sweep of those checkpoints.
+for run in "$OUT"/t1/*; do
+  [ -f "$run/density.json" ] && continue
+  ckpt=$(ls "$run"/checkpoints/ckpt-*.pt | tail -1)
+  "$CROWDRL" eval --checkpoint="$ckpt" --humans=10,15,20,25,30 --cases=500 --out="$run/density.json"
+done
+
+# Table 3: the sigma x lambda grid, 400,000 env steps per cell, 200 test cases.
+"$CROWDRL" grid --config=configs/paper/constvel_hhattn_ours.textproto "${KNOBS[@]}" \
+  --set ppo.total_env_steps=400000 --set seed=1 \
+  --param=reward.adaptive.sigma=2,6,8,10 --param=reward.adaptive.decay_rate=0.005,0.05,0.1,0.2 \
+  --cases=200 --out="$OUT/grid_sigma_lambda"
+
+# Figures.
+"$CROWDRL" render risk --seed=1425 --step=20 --out=docs/figures/risk_field_sigma.svg
+for name in constvel_crowdnav_s1 constvel_ours_s1; do
+  ckpt=$(ls "$OUT/t1/$name"/checkpoints/ckpt-*.pt | tail -1)
+  "$CROWDRL" render episode --checkpoint="$ckpt" --seed=1425 --animate=false \
+    --out=docs/figures/episode_$name.svg
+done
+"$CROWDRL" report --runs="$(ls -d "$OUT"/t1/* | paste -sd,),$OUT/grid_sigma_lambda" \
+  --out="$OUT/report.md"
+echo "reproduce_results: done; report in $OUT/report.md"
