@@ -79,3 +79,7 @@ crowdrl_test(deploy_files_test integration
   SOURCES deploy/deploy_files_test.cc
   LIBS absl::strings)
 add_dependencies(deploy_files_test crowdrl)
+crowdrl_test(multihost_test integration
+  SOURCES integration/multihost_test.cc
+  LIBS absl::strings)
+add_dependencies(multihost_test crowdrl)
