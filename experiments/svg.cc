@@ -188,11 +188,24 @@ void DrawPlot(Svg& svg, double ox, double oy, const std::vector<Series>& series,
       ys.push_back(Y(s.y[i]));
     }
     flush();
-    if (!s.name.empty()) {
-      const double ly = oy + top + 12 + 14 * static_cast<double>(k);
-      svg.Line(ox + left + 8, ly - 4, ox + left + 24, ly - 4, color, 2);
-      svg.Text(ox + left + 28, ly, s.name, 10);
-    }
+  }
+  // The legend on a translucent box over the lines.
+  size_t longest = 0, named = 0;
+  for (const Series& s : series) {
+    if (!s.name.empty()) longest = std::max(longest, s.name.size()), ++named;
+  }
+  if (named > 0) {
+    svg.Rect(ox + left + 4, oy + top + 3, 30 + 5.6 * static_cast<double>(longest),
+             14 * static_cast<double>(named) + 4, "#ffffff", "opacity=\"0.85\"");
+  }
+  double ly = oy + top + 14;
+  for (size_t k = 0; k < series.size(); ++k) {
+    if (series[k].name.empty()) continue;
+    const std::string color =
+        series[k].color.empty() ? kPalette[k % kPalette.size()] : series[k].color;
+    svg.Line(ox + left + 8, ly - 4, ox + left + 24, ly - 4, color, 2);
+    svg.Text(ox + left + 28, ly, series[k].name, 10);
+    ly += 14;
   }
 }
 
