@@ -1,13 +1,10 @@
 // crowdrl grid: one training run + evaluation per cell of a parameter grid,
 // each a child `crowdrl train` / `crowdrl eval` in <out>/cells/<cell>/.
 // Resumable: finished cells are skipped, interrupted ones continue from their
-// newest checkpoint; a cell directory is locked (flock) while a process runs
-// it, so parallel invocations (e.g. Kubernetes Indexed Job pods with --cell)
-// never run the same cell twice at once.
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
-
+// newest checkpoint; a cell is locked (flock on cells/<cell>.lock) while a
+// grid process runs it, and its learner locks the run directory, so parallel
+// invocations (e.g. Kubernetes Indexed Job pods with --cell) never run the
+// same cell twice at once.
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -27,6 +24,7 @@
 #include "cli/flags.h"
 #include "cli/process.h"
 #include "common/config.h"
+#include "common/file_lock.h"
 #include "common/files.h"
 #include "common/json_writer.h"
 #include "common/signals.h"
@@ -42,31 +40,6 @@ using Clock = SteadyClock;
 using experiments::CellState;
 using experiments::GridCell;
 using experiments::GridParam;
-
-// Holds an exclusive flock on <cells>/<name>.lock while alive.
-class CellLock {
- public:
-  static bool TryAcquire(const std::string& path, CellLock* lock) {
-    const int fd = open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd < 0) return false;
-    if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
-      close(fd);
-      return false;
-    }
-    lock->fd_ = fd;
-    return true;
-  }
-  CellLock() = default;
-  CellLock(const CellLock&) = delete;
-  CellLock& operator=(const CellLock&) = delete;
-  ~CellLock() {
-    if (fd_ >= 0) close(fd_);
-  }
-  int fd() const { return fd_; }
-
- private:
-  int fd_ = -1;
-};
 
 std::string UtcNow() {
   const std::time_t now = std::time(nullptr);
@@ -90,10 +63,8 @@ struct GridRun {
   std::vector<std::string> failures;
 };
 
-// Trains (or resumes) and evaluates one cell; writes cell.json last. The
-// children inherit the cell's lock: a child that outlives a killed grid
-// (it gets SIGTERM and checkpoints) keeps the cell locked until it exits.
-absl::Status RunCell(GridRun& run, const GridCell& cell, const CellLock& lock) {
+// Trains (or resumes) and evaluates one cell; writes cell.json last.
+absl::Status RunCell(GridRun& run, const GridCell& cell) {
   const std::string dir = absl::StrCat(run.out, "/cells/", cell.DirName());
   const CellState state = experiments::InspectCell(dir, run.budget);
   if (state == CellState::kDone) return absl::OkStatus();
@@ -106,7 +77,6 @@ absl::Status RunCell(GridRun& run, const GridCell& cell, const CellLock& lock) {
   CROWDRL_RETURN_IF_ERROR(MakeDirectories(dir));
   ChildOptions child;
   child.log_path = dir + "/grid.log";
-  child.inherit_fd = lock.fd();
   const std::string exe = SelfExe();
   const Clock::time_point start = Clock::now();
   if (state != CellState::kTrained) {
@@ -163,16 +133,20 @@ void Worker(GridRun& run, const std::vector<int>& order, std::atomic<size_t>& ne
     const size_t k = next.fetch_add(1);
     if (k >= order.size()) return;
     const GridCell& cell = run.cells[order[k]];
-    CellLock lock;
-    if (!CellLock::TryAcquire(absl::StrCat(run.out, "/cells/", cell.DirName(), ".lock"),
-                              &lock)) {
+    const std::string dir = absl::StrCat(run.out, "/cells/", cell.DirName());
+    // Another grid process runs this cell, or the training of a killed grid
+    // is still checkpointing in it (its learner holds learner.lock).
+    absl::StatusOr<std::unique_ptr<FileLock>> lock =
+        FileLock::TryAcquire(absl::StrCat(run.out, "/cells/", cell.DirName(), ".lock"));
+    if (!lock.ok() || FileLockHeld(dir + "/learner.lock")) {
       std::lock_guard<std::mutex> l(run.mu);
       ++run.skipped_busy;
-      std::fprintf(stderr, "crowdrl grid: cell %d is being run by another process; skipped\n",
+      std::fprintf(stderr,
+                   "crowdrl grid: cell %d is being run by another process; skipped (run the "
+                   "grid again once it is done)\n",
                    cell.index);
       continue;
     }
-    const std::string dir = absl::StrCat(run.out, "/cells/", cell.DirName());
     const CellState state = experiments::InspectCell(dir, run.budget);
     {
       std::lock_guard<std::mutex> l(run.mu);
@@ -186,7 +160,7 @@ void Worker(GridRun& run, const std::vector<int>& order, std::atomic<size_t>& ne
                    dir.c_str());
     }
     const Clock::time_point start = Clock::now();
-    const absl::Status status = RunCell(run, cell, lock);
+    const absl::Status status = RunCell(run, cell);
     std::lock_guard<std::mutex> l(run.mu);
     --run.running;
     if (status.ok()) {

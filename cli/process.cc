@@ -67,10 +67,9 @@ absl::Status RunChild(const std::vector<std::string>& args, const ChildOptions& 
   }
   if (pid == 0) {
     if (options.term_with_parent) {
-      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      prctl(PR_SET_PDEATHSIG, SIGHUP);
       if (getppid() != parent) _exit(127);  // the parent died before prctl
     }
-    if (options.inherit_fd >= 0) fcntl(options.inherit_fd, F_SETFD, 0);
     if (log_fd >= 0) {
       dup2(log_fd, 1);
       dup2(log_fd, 2);

@@ -23,16 +23,14 @@ std::string Duration(double seconds);
 struct ChildOptions {
   // Standard output and error go here (appended); empty: inherited.
   std::string log_path;
-  // The child gets SIGTERM when the calling thread dies (PR_SET_PDEATHSIG), so
-  // a killed parent does not leave it running.
+  // The child gets SIGHUP when its parent dies (PR_SET_PDEATHSIG), so a
+  // killed parent does not leave it running; crowdrl stops cleanly on it
+  // (common/signals.h). The kernel sends it again for each thread of the
+  // parent the child is reparented to, hence SIGHUP, which never escalates.
   bool term_with_parent = true;
   // While waiting, if StopRequested() (common/signals.h), the child is sent
   // SIGTERM once and then waited for.
   bool forward_stop = true;
-  // A descriptor the child keeps across exec (e.g. a flock the child must
-  // hold while it runs); -1: none. Other descriptors opened with O_CLOEXEC
-  // stay closed in the child.
-  int inherit_fd = -1;
 };
 
 // Runs args[0] with args and waits for it. OK when it exits with code 0;

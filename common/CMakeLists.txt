@@ -9,6 +9,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
 add_library(crowdrl_common
   config.cc
   csv.cc
+  file_lock.cc
   files.cc
   json_writer.cc
   metrics.cc

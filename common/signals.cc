@@ -13,7 +13,12 @@ std::atomic<bool> g_stop{false};
 std::atomic<int> g_signal{0};
 
 void OnStopSignal(int sig) {
-  if (g_stop.exchange(true)) _exit(128 + sig);
+  // A second SIGINT / SIGTERM while stopping exits at once; SIGHUP (a dead
+  // parent, which the kernel may report more than once) never does.
+  if (g_stop.exchange(true)) {
+    if (sig != SIGHUP) _exit(128 + sig);
+    return;
+  }
   g_signal.store(sig);
 }
 
@@ -25,6 +30,7 @@ void InstallStopSignalHandlers() {
   sigemptyset(&action.sa_mask);
   sigaction(SIGTERM, &action, nullptr);
   sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGHUP, &action, nullptr);
   signal(SIGPIPE, SIG_IGN);
 }
 

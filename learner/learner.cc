@@ -124,6 +124,14 @@ absl::StatusOr<std::unique_ptr<Learner>> Learner::Create(const v1::RunConfig& co
 absl::Status Learner::Prepare() {
   const std::string& dir = options_.run_dir;
   CROWDRL_RETURN_IF_ERROR(MakeDirectories(CheckpointDir(dir)));
+  // One learner per run directory: a second one (a restarted pod while the
+  // old one still checkpoints, a grid cell run twice) is refused.
+  absl::StatusOr<std::unique_ptr<FileLock>> lock = FileLock::TryAcquire(dir + "/learner.lock");
+  if (!lock.ok()) {
+    return absl::FailedPreconditionError(absl::StrCat(
+        "run directory ", dir, " is in use by another learner (", lock.status().message(), ")"));
+  }
+  run_dir_lock_ = std::move(*lock);
   const std::optional<std::string> latest = LatestCheckpoint(dir);
   if (latest.has_value() && !options_.resume) {
     return absl::FailedPreconditionError(absl::StrCat(

@@ -32,6 +32,7 @@
 #include "absl/status/statusor.h"
 #include "crowdrl/v1/config.pb.h"
 #include "learner/checkpoint.h"
+#include "common/file_lock.h"
 #include "common/metrics.h"
 #include "learner/hub.h"
 #include "learner/learner_metrics.h"
@@ -122,6 +123,7 @@ class Learner {
   std::atomic<int64_t> version_high_{0};
   std::atomic<uint64_t> leases_issued_{0};
   std::mutex state_mu_;  // one writer of learner_state.txt at a time
+  std::unique_ptr<FileLock> run_dir_lock_;  // <run_dir>/learner.lock
   std::unique_ptr<MetricsServer> metrics_server_;
   std::unique_ptr<LearnerMetrics> metrics_;
   std::unique_ptr<LearnerHub> hub_;

@@ -74,9 +74,12 @@ TEST(GridCliTest, KilledGridPicksUpWhereItStopped) {
     grid->Signal(SIGKILL);
     ASSERT_TRUE(grid->Wait(10).has_value());
   }
-  // The cell's training child got SIGTERM from the kernel when the grid
-  // died; it checkpoints and exits, releasing the cell's lock.
-  ASSERT_TRUE(WaitFor([&] { return Unlocked(cells + kCell1 + ".lock"); }, 60));
+  // The cell's training child got SIGHUP from the kernel when the grid died;
+  // it checkpoints, stops its actors and exits, releasing its run directory.
+  ASSERT_TRUE(WaitFor([&] { return Unlocked(cells + kCell1 + "/learner.lock"); }, 60));
+  EXPECT_NE(ReadFileOrDie(cells + kCell1 + "/grid.log").find("stop requested (signal 1)"),
+            std::string::npos)
+      << ReadFileOrDie(cells + kCell1 + "/grid.log");
   const std::string cell0_before = ReadFileOrDie(cells + kCell0 + "/cell.json");
   ASSERT_FALSE(fs::exists(cells + kCell1 + "/cell.json"));
 

@@ -2,8 +2,8 @@
 // with their metrics on 127.0.0.3 and 127.0.0.4, connecting to the learner
 // by address. Training progresses, and each process's metrics are served at
 // its own address only. Also: a restarted learner given the same --config
-// with --resume continues the run (what a restarted pod does), and a changed
-// --config is refused.
+// with --resume continues the run (what a restarted pod does), a changed
+// --config is refused, and so is a second learner on a run directory in use.
 #include <signal.h>
 
 #include <filesystem>
@@ -135,6 +135,10 @@ TEST(MultiHostTest, RestartedLearnerWithTheSameConfigResumes) {
       dir + "/actor.log");
   ASSERT_TRUE(WaitFor([&] { return fs::exists(run + "/checkpoints/ckpt-000000002.pt"); }, 90))
       << ReadFileOrDie(dir + "/first.log");
+  // While it runs, a second learner on the same run directory is refused.
+  const CommandResult twice = RunCrowdrl(args, 60);
+  EXPECT_EQ(twice.exit_code, 1);
+  EXPECT_NE(twice.err.find("in use by another learner"), std::string::npos) << twice.err;
   first->Signal(SIGTERM);  // what Kubernetes sends before restarting the pod
   const auto code = first->Wait(60);
   ASSERT_TRUE(code.has_value());
