@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <string>
@@ -49,7 +50,9 @@ absl::StatusOr<Scene> SceneFromCheckpoint(const std::string& checkpoint,
   CROWDRL_ASSIGN_OR_RETURN(scene.config, OverrideRunConfig(loaded.config, overrides));
   torch::set_num_threads(1);
   scene.policy = std::make_unique<policy::LearnedRobotPolicy>(loaded.net);
-  scene.label = checkpoint;
+  // "<run directory>/<checkpoint file>": enough to tell runs apart.
+  const std::filesystem::path path(checkpoint);
+  scene.label = (path.parent_path().parent_path().filename() / path.filename()).string();
   return scene;
 }
 

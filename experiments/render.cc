@@ -8,6 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "env/reward.h"
 #include "experiments/svg.h"
 
@@ -107,8 +108,17 @@ EpisodeTrace RecordEpisode(env::CrowdEnv& env, env::RobotPolicy& policy, uint32_
 }
 
 std::string RenderEpisodeSvg(const EpisodeTrace& trace, const EpisodeSvgOptions& options) {
+  const std::string title =
+      !options.title.empty()
+          ? options.title
+          : absl::StrFormat("seed %u: %s after %.2f s, return %.2f", trace.seed,
+                            env::OutcomeName(trace.outcome), trace.frames.back().time,
+                            trace.episode_return);
+  // Long titles wrap at " | ".
+  const std::vector<std::string> title_lines = absl::StrSplit(title, " | ");
   View view;
   view.scale = options.pixels_per_m;
+  view.top = 24 + 18.0 * static_cast<double>(title_lines.size());
   double lo_x = trace.goal.x(), hi_x = lo_x, lo_y = trace.goal.y(), hi_y = lo_y;
   for (const EpisodeFrame& f : trace.frames) {
     auto grow = [&](const Eigen::Vector2d& p) {
@@ -124,7 +134,15 @@ std::string RenderEpisodeSvg(const EpisodeTrace& trace, const EpisodeSvgOptions&
   const double w = view.size() + 2 * view.margin, h = view.size() + view.top + 56;
   Svg svg(w, h);
   svg.Rect(0, 0, w, h, "#ffffff");
+  for (size_t i = 0; i < title_lines.size(); ++i) {
+    svg.Text(w / 2, 24 + 18.0 * static_cast<double>(i), title_lines[i], 14, "middle",
+             "font-weight=\"bold\"");
+  }
   svg.Rect(view.margin, view.top, view.size(), view.size(), "#fafafa", "stroke=\"#999\"");
+  // Everything inside the arena is clipped to it (the sensor ring may reach out).
+  svg.Raw(absl::StrCat("<defs><clipPath id=\"arena\"><rect x=\"", Num(view.margin), "\" y=\"",
+                       Num(view.top), "\" width=\"", Num(view.size()), "\" height=\"",
+                       Num(view.size()), "\"/></clipPath></defs>\n<g clip-path=\"url(#arena)\">\n"));
   // Metre grid.
   for (double g = std::ceil(view.cx - view.half); g <= view.cx + view.half; g += 2) {
     svg.Line(view.X(g), view.top, view.X(g), view.top + view.size(), "#eeeeee");
@@ -135,13 +153,6 @@ std::string RenderEpisodeSvg(const EpisodeTrace& trace, const EpisodeSvgOptions&
   const size_t n = trace.human_radius.size();
   const size_t frames = trace.frames.size();
   const double dur = std::max(1.0, static_cast<double>(frames) * trace.time_step);
-  const std::string title =
-      !options.title.empty()
-          ? options.title
-          : absl::StrFormat("seed %u: %s after %.2f s, return %.2f", trace.seed,
-                            env::OutcomeName(trace.outcome), trace.frames.back().time,
-                            trace.episode_return);
-  svg.Text(w / 2, 26, title, 14, "middle", "font-weight=\"bold\"");
   // Paths: humans grey, robot yellow; start and goal marked.
   // A human that reached its goal is replaced elsewhere: its path breaks
   // where it moved further in one step than any human can walk.
@@ -243,14 +254,16 @@ std::string RenderEpisodeSvg(const EpisodeTrace& trace, const EpisodeSvgOptions&
     svg.Raw(absl::StrCat("<circle r=\"", Num(rr), "\" fill=\"", kRobotColor,
                          "\" stroke=\"#000\">", Animate("cx", rx, dur, false),
                          Animate("cy", ry, dur, false), "</circle>\n"));
-    // A time bar under the arena.
+  }
+  svg.Raw("</g>\n");
+  // The time bar and the legend, outside the arena.
+  if (options.animate) {
     svg.Rect(view.margin, view.top + view.size() + 8, view.size(), 6, "#eeeeee");
     svg.Raw(absl::StrCat("<rect x=\"", Num(view.margin), "\" y=\"",
                          Num(view.top + view.size() + 8), "\" height=\"6\" fill=\"#c89b00\">",
                          Animate("width", absl::StrCat("0;", Num(view.size())), dur, false),
                          "</rect>\n"));
   }
-  // Legend.
   const double ly = h - 18;
   double lx = view.margin;
   auto legend = [&](const char* color, const std::string& label) {
