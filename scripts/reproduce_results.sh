@@ -42,11 +42,18 @@ done
 
 # Figures.
 "$CROWDRL" render risk --seed=1425 --step=20 --out=docs/figures/risk_field_sigma.svg
-for name in constvel_crowdnav_s1 constvel_ours_s1; do
-  ckpt=$(ls "$OUT/t1/$name"/checkpoints/ckpt-*.pt | tail -1)
-  "$CROWDRL" render episode --checkpoint="$ckpt" --seed=1425 --animate=false \
-    --out=docs/figures/episode_$name.svg
-done
+crowdnav=$(ls "$OUT"/t1/constvel_crowdnav_s1/checkpoints/ckpt-*.pt | tail -1)
+ours=$(ls "$OUT"/t1/constvel_ours_s1/checkpoints/ckpt-*.pt | tail -1)
+"$CROWDRL" render episode --checkpoint="$crowdnav" --seed=1430 --animate=false \
+  --out=docs/figures/episode_crowdnav_s1_seed1430.svg
+"$CROWDRL" render episode --checkpoint="$crowdnav" --seed=1430 \
+  --out=docs/figures/episode_crowdnav_s1_seed1430_animated.svg
+"$CROWDRL" render episode --checkpoint="$ours" --seed=1430 --animate=false \
+  --out=docs/figures/episode_ours_s1_seed1430.svg
 "$CROWDRL" report --runs="$(ls -d "$OUT"/t1/* | paste -sd,),$OUT/grid_sigma_lambda" \
   --out="$OUT/report.md"
+cp "$OUT/report_files/curves.svg" docs/figures/results_curves.svg
+cp "$OUT/grid_sigma_lambda/heatmap_sr.svg" docs/figures/grid_heatmap_sr.svg
+cp "$OUT/grid_sigma_lambda/heatmap_itr.svg" docs/figures/grid_heatmap_itr.svg
+cp "$OUT/report_files/grid_sigma_lambda_curves.svg" docs/figures/grid_curves.svg
 echo "reproduce_results: done; report in $OUT/report.md"
