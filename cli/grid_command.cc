@@ -302,6 +302,12 @@ absl::Status RunGrid(const CommandContext& context) {
   std::fprintf(stderr,
                "crowdrl grid: %s/grid.md, grid.csv, grid_cells.csv%s written\n", out.c_str(),
                params.size() <= 2 ? ", heatmap_sr.svg, heatmap_itr.svg" : "");
+  if (run.skipped_busy > 0) {
+    std::fprintf(stderr,
+                 "crowdrl grid: %d cells were busy in another process and skipped; run the "
+                 "same command again when they are done\n",
+                 run.skipped_busy);
+  }
   if (!run.failures.empty()) {
     return absl::InternalError(absl::StrCat(run.failures.size(), " cells failed (rerun to retry): ",
                                             absl::StrJoin(run.failures, "; ")));
