@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <mutex>
 #include <string>
@@ -30,6 +29,7 @@
 #include "common/signals.h"
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
+#include "common/utc_time.h"
 #include "experiments/grid.h"
 #include "experiments/results.h"
 
@@ -40,15 +40,6 @@ using Clock = SteadyClock;
 using experiments::CellState;
 using experiments::GridCell;
 using experiments::GridParam;
-
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof(buf), "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 struct GridRun {
   std::string out;
@@ -123,7 +114,7 @@ absl::Status RunCell(GridRun& run, const GridCell& cell) {
       .Field("train_wall_s", train_s)
       .Field("eval_wall_s", SecondsSince(eval_start))
       .Field("checkpoint", checkpoint)
-      .Field("finished_utc", UtcNow())
+      .Field("finished_utc", UtcNow("%Y-%m-%dT%H:%M:%SZ"))
       .EndObject();
   return WriteFileAtomically(dir + "/cell.json", json.str() + "\n");
 }

@@ -14,6 +14,7 @@
 #include "absl/flags/reflection.h"
 #include "absl/flags/usage.h"
 #include "absl/status/status.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "cli/commands.h"
@@ -147,31 +148,35 @@ void PrintCommandHelp(const Command& c) {
 int Main(int argc, char** argv) {
   absl::SetProgramUsageMessage(
       "crowdrl <command> [flags]; run `crowdrl --help` for the commands.");
-  // Split off what abseil cannot parse itself: the repeatable --set and the
-  // per-command --help.
+  // Split off what abseil cannot parse itself: the repeatable --set and
+  // --param (each value may contain commas) and the per-command --help.
   std::vector<char*> rest = {argv[0]};
   std::vector<std::string> overrides;
   std::vector<std::string> params;
   std::vector<std::string> words;
   bool help = false;
+  struct Repeatable {
+    const char* name;  // without dashes
+    const char* value_hint;
+    std::vector<std::string>* values;
+  };
+  const Repeatable repeatable[] = {{"set", "path.to.field=value", &overrides},
+                                   {"param", "path.to.field=v1,v2,...", &params}};
   for (int i = 1; i < argc; ++i) {
     const char* arg = argv[i];
-    if (std::strcmp(arg, "--set") == 0 || std::strcmp(arg, "-set") == 0) {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "crowdrl: --set needs path.to.field=value\n");
+    const Repeatable* matched = nullptr;
+    const char* inline_value = nullptr;
+    for (const Repeatable& r : repeatable) {
+      const std::string one = absl::StrCat("-", r.name), two = absl::StrCat("--", r.name);
+      if (arg == one || arg == two) matched = &r;
+      if (absl::StartsWith(arg, two + "=")) matched = &r, inline_value = arg + two.size() + 1;
+    }
+    if (matched != nullptr) {
+      if (inline_value == nullptr && i + 1 >= argc) {
+        std::fprintf(stderr, "crowdrl: --%s needs %s\n", matched->name, matched->value_hint);
         return 2;
       }
-      overrides.emplace_back(argv[++i]);
-    } else if (std::strncmp(arg, "--set=", 6) == 0) {
-      overrides.emplace_back(arg + 6);
-    } else if (std::strcmp(arg, "--param") == 0 || std::strcmp(arg, "-param") == 0) {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "crowdrl: --param needs path.to.field=v1,v2,...\n");
-        return 2;
-      }
-      params.emplace_back(argv[++i]);
-    } else if (std::strncmp(arg, "--param=", 8) == 0) {
-      params.emplace_back(arg + 8);
+      matched->values->emplace_back(inline_value != nullptr ? inline_value : argv[++i]);
     } else if (std::strcmp(arg, "--help") == 0 || std::strcmp(arg, "-h") == 0 ||
                std::strcmp(arg, "-help") == 0) {
       help = true;

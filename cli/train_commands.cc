@@ -41,6 +41,7 @@
 #include "common/json_writer.h"
 #include "common/signals.h"
 #include "common/stopwatch.h"
+#include "common/utc_time.h"
 #include "common/status_macros.h"
 #include "learner/checkpoint.h"
 #include "learner/learner.h"
@@ -358,14 +359,7 @@ absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config, const std::
   return result;
 }
 
-std::string DefaultRunDir() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[64];
-  std::strftime(buf, sizeof(buf), "runs/train-%Y%m%d-%H%M%S", &tm);
-  return buf;
-}
+std::string DefaultRunDir() { return UtcNow("runs/train-%Y%m%d-%H%M%S"); }
 
 // Runs `crowdrl eval` on the checkpoint in a child process (its table goes to
 // our standard output).

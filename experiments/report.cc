@@ -17,6 +17,7 @@
 #include "common/config.h"
 #include "common/files.h"
 #include "common/status_macros.h"
+#include "common/utc_time.h"
 #include "experiments/grid.h"
 #include "experiments/paper_tables.h"
 #include "experiments/results.h"
@@ -409,11 +410,7 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
     }
     it->runs.push_back(std::move(*run));
   }
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char stamp[32];
-  std::strftime(stamp, sizeof(stamp), "%Y-%m-%d %H:%M UTC", &tm);
+  const std::string stamp = UtcNow("%Y-%m-%d %H:%M UTC");
   w.Heading(1, "crowdrl report");
   w.Paragraph(absl::StrCat("Generated ", stamp, " by `crowdrl report` from ",
                            absl::StrJoin(options.dirs, ", "),
