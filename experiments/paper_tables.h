@@ -19,7 +19,8 @@ struct PaperRow {
 const std::vector<PaperRow>& PaperTable1();
 // Table 2: "GST + HH Attn", "TGRF", "Ours" at 30, 25, 20, 15, 10 humans.
 const std::vector<PaperRow>& PaperTable2();
-// Table 3: sigma x lambda (Const vel / GST + HH Attn "With Ours" at 20 humans).
+// Table 3: sigma x lambda of the adaptive reward at 20 humans (the paper does
+// not say which network; its sigma 8, lambda 0.1 cell matches no Table 1 row).
 const std::vector<PaperRow>& PaperTable3();
 
 // The Table 1 row a crowdrl run corresponds to, from policy.kind,

@@ -316,8 +316,8 @@ absl::Status GridSection(Writer& w, const std::string& dir) {
   if (table3) {
     for (Metric m : kPaperMetrics) t.header.push_back(absl::StrCat("paper ", MetricLabel(m)));
     t.caption = "Shaped like the paper's Table 3 (sigma x lambda); the paper's numbers (one "
-                "seed, 20e6 env steps, GST + HH Attn) on the right. ± is the sample standard "
-                "deviation over seeds.";
+                "seed, 20e6 env steps; the paper does not say which network) on the right. "
+                "± is the sample standard deviation over seeds.";
   }
   for (const GridGroup& g : results.groups) {
     std::vector<std::string> row = g.values;
