@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -39,9 +38,10 @@ struct Table {
   std::vector<std::vector<std::string>> rows;
 };
 
-std::string PaperValue(double v, bool percent) {
+// As the paper prints them: SR with one decimal, everything else with two.
+std::string PaperValue(double v, Metric m) {
   if (!std::isfinite(v)) return "-";
-  return percent ? absl::StrFormat("%.1f", v) : absl::StrFormat("%.2f", v);
+  return m == kSr ? absl::StrFormat("%.1f", v) : absl::StrFormat("%.2f", v);
 }
 
 double PaperMetric(const PaperRow& r, Metric m) {
@@ -338,8 +338,7 @@ absl::Status GridSection(Writer& w, const std::string& dir) {
       }
       for (Metric m : kPaperMetrics) {
         row.push_back(paper == nullptr ? "-"
-                                       : PaperValue(PaperMetric(*paper, m),
-                                                    MetricDisplay(m, 1.0) != 1.0));
+                                       : PaperValue(PaperMetric(*paper, m), m));
       }
     }
     t.rows.push_back(std::move(row));
@@ -454,8 +453,7 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
       const PaperRow* paper = humans == 20 ? PaperTable1Row(g.method.c_str()) : nullptr;
       for (Metric m : kPaperMetrics) {
         row.push_back(paper == nullptr ? "-"
-                                       : PaperValue(PaperMetric(*paper, m),
-                                                    MetricDisplay(m, 1.0) != 1.0));
+                                       : PaperValue(PaperMetric(*paper, m), m));
       }
       t1.rows.push_back(std::move(row));
     }
@@ -506,8 +504,7 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
         row.push_back(paper == nullptr ? "-" : family);
         for (Metric m : {kSr, kNt, kPl, kItr}) {
           row.push_back(paper == nullptr ? "-"
-                                         : PaperValue(PaperMetric(*paper, m),
-                                                      MetricDisplay(m, 1.0) != 1.0));
+                                         : PaperValue(PaperMetric(*paper, m), m));
         }
         t2.rows.push_back(std::move(row));
       }

@@ -95,23 +95,23 @@ TEST_F(ReportTest, MarkdownTablesBesideThePaperAndFigureFiles) {
   // Table 1: two seeds of the baseline (SR 40 %, 60 %), one of ours; the
   // paper's Const vel + HH Attn (79.0) and With Ours (92.0) rows beside.
   EXPECT_NE(md.find("| Const vel + HH Attn | 20 | 2 | 50.0 ± 14.1 | 20.00 ± 0.00 | 22.00 ± 0.00 | "
-                    "5.0 ± 0.0 | 0.40 ± 0.00 | 79.0 | 23.48 | 28.70 | 3.7 | 0.43 |"),
+                    "5.0 ± 0.0 | 0.40 ± 0.00 | 79.0 | 23.48 | 28.70 | 3.74 | 0.43 |"),
             std::string::npos)
       << md;
   EXPECT_NE(md.find("| Const vel + HH Attn With Ours | 20 | 1 | 70.0 |"), std::string::npos);
-  EXPECT_NE(md.find("| 92.0 | 16.98 | 22.66 | 5.8 | 0.41 |"), std::string::npos);
+  EXPECT_NE(md.find("| 92.0 | 16.98 | 22.66 | 5.82 | 0.41 |"), std::string::npos);
   // Table 2: density rows, ours beside the paper's "Ours" (30 humans: 82.0).
   EXPECT_NE(md.find("| 30 | 0.208 | Const vel + HH Attn With Ours | 1 | 60.0 | 18.00 | 23.00 | 3.0 | Ours |"),
             std::string::npos)
       << md;
-  EXPECT_NE(md.find("| Ours | 82.0 | 20.83 | 25.48 | 6.7 |"), std::string::npos);
+  EXPECT_NE(md.find("| Ours | 82.0 | 20.83 | 25.48 | 6.74 |"), std::string::npos);
   EXPECT_NE(md.find("| 30 | 0.208 | Const vel + HH Attn | 1 | 30.0 | 18.00 | 23.00 | 3.0 | "
                     "GST + HH Attn | 75.0 |"),
             std::string::npos);
   // Table 3: the finished cell and the paper's sigma 8, lambda 0.1 (93.0);
   // the unfinished one as "-".
   EXPECT_NE(md.find("| 8 | 0.1 | 20 | 1/1 | 85.0 |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| 93.0 | 18.58 | 24.83 | 3.7 | 0.44 |"), std::string::npos);
+  EXPECT_NE(md.find("| 93.0 | 18.58 | 24.83 | 3.74 | 0.44 |"), std::string::npos);
   EXPECT_NE(md.find("| 6 | 0.1 | 20 | 0/1 | - |"), std::string::npos);
   // Figures: curves, heatmaps and one episode per method.
   EXPECT_EQ(rendered_, (std::vector<std::string>{"Const vel + HH Attn#0",
