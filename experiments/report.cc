@@ -316,7 +316,7 @@ absl::Status GridSection(Writer& w, const std::string& dir) {
   if (table3) {
     for (Metric m : kPaperMetrics) t.header.push_back(absl::StrCat("paper ", MetricLabel(m)));
     t.caption = "Shaped like the paper's Table 3 (sigma x lambda); the paper's numbers (one "
-                "seed, 20e6 env steps; the paper does not say which network) on the right. "
+                "seed, 20,820 iterations; the paper does not say which network) on the right. "
                 "± is the sample standard deviation over seeds.";
   }
   for (const GridGroup& g : results.groups) {
@@ -415,7 +415,7 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
                            absl::StrJoin(options.dirs, ", "),
                            ". Rates and ITR in %, NT in s, PL and SD in m; ± is the sample "
                            "standard deviation over seeds. The paper's numbers are one seed "
-                           "at 20e6 env steps each."));
+                           "each, after 20,820 PPO iterations (about 10 M env steps)."));
   if (!groups.empty()) {
     w.Heading(2, "Runs");
     Table runs;
