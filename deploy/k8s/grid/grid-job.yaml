@@ -26,6 +26,9 @@ spec:
         - name: cell
           image: crowdrl
           env:
+            # The completion index (the value Kubernetes also injects as
+            # JOB_COMPLETION_INDEX), read from the pod's annotation so that
+            # $(CELL) below expands on every Kubernetes version with Indexed Jobs.
             - name: CELL
               valueFrom:
                 fieldRef:
