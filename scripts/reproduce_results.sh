@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates every number and figure of docs/results.md (reduced budgets; about
-# 2 hours on 2 cores). Usage: scripts/reproduce_results.sh [OUT_DIR]
+# 2.5 hours on 2 cores). Usage: scripts/reproduce_results.sh [OUT_DIR]
 # (default runs/results). Needs a built crowdrl (scripts/setup.sh builds it).
 # Each step is skipped when its output exists, so an interrupted run continues.
 set -euo pipefail
@@ -34,6 +34,19 @@ for run in "$OUT"/t1/*; do
   "$CROWDRL" eval --checkpoint="$ckpt" --humans=10,15,20,25,30 --cases=500 --out="$run/density.json"
 done
 
+# Three times longer: copies of the seed-1 runs continued to 3 M env steps.
+for name in constvel_crowdnav_s1 constvel_ours_s1; do
+  long="$OUT/long/${name}_3M"
+  [ -f "$long/density.json" ] && continue
+  if [ ! -d "$long" ]; then
+    mkdir -p "$OUT/long" && cp -r "$OUT/t1/$name" "$long"
+    rm -f "$long/eval.json" "$long/density.json"
+  fi
+  "$CROWDRL" train --resume --run_dir="$long" --set ppo.total_env_steps=3000000
+  ckpt=$(ls "$long"/checkpoints/ckpt-*.pt | tail -1)
+  "$CROWDRL" eval --checkpoint="$ckpt" --humans=10,15,20,25,30 --cases=500 --out="$long/density.json"
+done
+
 # Table 3: the sigma x lambda grid, 400,000 env steps per cell, 200 test cases.
 "$CROWDRL" grid --config=configs/paper/constvel_hhattn_ours.textproto "${KNOBS[@]}" \
   --set ppo.total_env_steps=400000 --set seed=1 \
@@ -51,8 +64,11 @@ ours=$(ls "$OUT"/t1/constvel_ours_s1/checkpoints/ckpt-*.pt | tail -1)
 "$CROWDRL" render episode --checkpoint="$ours" --seed=1430 --animate=false \
   --out=docs/figures/episode_ours_s1_seed1430.svg
 "$CROWDRL" report --runs="$(ls -d "$OUT"/t1/* | paste -sd,),$OUT/grid_sigma_lambda" \
-  --out="$OUT/report.md"
+  --render_episodes=0 --out="$OUT/report.md"
 cp "$OUT/report_files/curves.svg" docs/figures/results_curves.svg
+"$CROWDRL" report --runs="$OUT/long/constvel_crowdnav_s1_3M,$OUT/long/constvel_ours_s1_3M" \
+  --render_episodes=0 --out="$OUT/long/report.md"
+cp "$OUT/long/report_files/curves.svg" docs/figures/results_curves_3M.svg
 cp "$OUT/grid_sigma_lambda/heatmap_sr.svg" docs/figures/grid_heatmap_sr.svg
 cp "$OUT/grid_sigma_lambda/heatmap_itr.svg" docs/figures/grid_heatmap_itr.svg
 cp "$OUT/report_files/grid_sigma_lambda_curves.svg" docs/figures/grid_curves.svg
