@@ -337,13 +337,13 @@ TEST(DeployFilesTest, RuntimeImageInstallsEveryLibraryTheBinaryLinks) {
     }
   }
   std::set<std::string> installed;
-  std::vector<std::string> todo = listed;
-  while (!todo.empty()) {
-    const std::string p = todo.back();
-    todo.pop_back();
+  std::vector<std::string> pending = listed;
+  while (!pending.empty()) {
+    const std::string p = pending.back();
+    pending.pop_back();
     if (!installed.insert(p).second) continue;
     const auto it = depends.find(p);
-    if (it != depends.end()) todo.insert(todo.end(), it->second.begin(), it->second.end());
+    if (it != depends.end()) pending.insert(pending.end(), it->second.begin(), it->second.end());
   }
   for (const std::string& p : listed) {
     EXPECT_TRUE(depends.count(p)) << p << " (runtime stage) is not a Debian package installed here";
