@@ -20,6 +20,7 @@
 #include "common/json_writer.h"
 #include "common/metrics.h"
 #include "common/protocol.h"
+#include "common/security.h"
 #include "common/status_macros.h"
 #include "common/signals.h"
 #include "common/stopwatch.h"
@@ -64,7 +65,7 @@ struct Pending {
   int sends = 0;
 };
 
-enum class SessionEnd { kTrainingDone, kStop, kBroken };
+enum class SessionEnd { kTrainingDone, kStop, kBroken, kUnauthenticated };
 
 // The actor's Prometheus metrics (README "Monitoring"); updated once per
 // chunk, per ack and per session.
@@ -184,6 +185,7 @@ class Actor::Impl {
   absl::Status WriteSummary() const;
 
   ActorOptions options_;
+  ClientSecurity security_;  // loaded by Run()
   Clock::time_point start_;
   v1::RunConfig config_;
   v1::Lease lease_;
@@ -360,8 +362,9 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
   args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, kKeepaliveTimeMs);
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, kKeepaliveTimeoutMs);
   args.SetInt(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
-  std::shared_ptr<grpc::Channel> channel = grpc::CreateCustomChannel(
-      options_.learner_address, grpc::InsecureChannelCredentials(), args);
+  security_.Apply(&args);
+  std::shared_ptr<grpc::Channel> channel =
+      grpc::CreateCustomChannel(options_.learner_address, security_.credentials, args);
   std::unique_ptr<v1::Learner::Stub> stub = v1::Learner::NewStub(channel);
 
   {
@@ -378,10 +381,16 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
     request.set_actor_id(options_.actor_id);
     request.set_incarnation(stats_.sessions);
     request.set_num_envs(options_.num_envs);
+    security_.Apply(&context);
     const grpc::Status status = stub->Register(&context, request, &lease);
     if (status.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
       *why = status.error_message();
       return SessionEnd::kTrainingDone;
+    }
+    if (status.error_code() == grpc::StatusCode::UNAUTHENTICATED) {
+      *why = absl::StrCat("the learner refused this actor's credentials: ",
+                          status.error_message());
+      return SessionEnd::kUnauthenticated;
     }
     if (!status.ok()) {
       *why = absl::StrCat("Register failed: ", status.error_message(), " (code ",
@@ -417,8 +426,10 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
                       lease.policy_version(), config_.distributed().mode()));
 
   grpc::ClientContext watch_context;
+  security_.Apply(&watch_context);
   std::thread watcher([&] { WatchWeights(stub.get(), &watch_context, lease.actor_slot()); });
   grpc::ClientContext stream_context;
+  security_.Apply(&stream_context);
   stream_context.AddMetadata(kLeaseMetadataKey, absl::StrCat(lease.lease_id()));
   std::unique_ptr<grpc::ClientReaderWriter<v1::TrajectoryChunk, v1::ChunkAck>> stream =
       stub->StreamTrajectories(&stream_context);
@@ -571,6 +582,7 @@ absl::Status Actor::Impl::Run() {
   if (options_.learner_address.empty()) {
     return absl::InvalidArgumentError("--learner must be HOST:PORT of the learner");
   }
+  CROWDRL_ASSIGN_OR_RETURN(security_, LoadClientSecurity(options_.security));
   torch::set_num_threads(1);
   InstallStopSignalHandlers();
   CROWDRL_ASSIGN_OR_RETURN(const std::string metrics_address, StartMetrics());
@@ -589,6 +601,11 @@ absl::Status Actor::Impl::Run() {
       stats_.training_done = true;
       Log(options_.actor_id, why);
       break;
+    }
+    if (end == SessionEnd::kUnauthenticated) {
+      Log(options_.actor_id, why);
+      WriteSummary().IgnoreError();
+      return absl::UnauthenticatedError(why);
     }
     if (end == SessionEnd::kStop || ShouldStop()) break;
     bool progressed;

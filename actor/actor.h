@@ -19,6 +19,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "common/security_files.h"
 
 namespace crowdrl::actor {
 
@@ -33,6 +34,8 @@ struct ActorOptions {
   double max_seconds = 0.0;
   // HOST:PORT of the Prometheus endpoint (port 0: any free one); empty: none.
   std::string metrics_address;
+  // TLS, client certificate and shared token (common/security.h).
+  SecurityFiles security;
 };
 
 struct ActorStats {
@@ -59,7 +62,8 @@ class Actor {
 
   // Runs until the learner finishes the run (OK), a stop signal (OK) or
   // max_seconds (OK); an unusable lease is retried like a broken session.
-  // Errors only for bad options.
+  // Errors for bad options and when the learner refuses the credentials
+  // (UNAUTHENTICATED: retrying would not help).
   absl::Status Run();
   ActorStats stats() const;
   // Starts the metrics endpoint (Run() does it if not done); returns the

@@ -67,6 +67,22 @@ ABSL_FLAG(std::vector<std::string>, modes, std::vector<std::string>({"sync", "as
 ABSL_FLAG(int64_t, steps, 0,
           "Env-step budget per measurement (ppo.total_env_steps); 0 = 48000.");
 
+ABSL_FLAG(std::string, tls_cert, "",
+          "PEM certificate chain of this process: the learner's server "
+          "certificate (turns TLS on), or an actor's client certificate for "
+          "mutual TLS. Needs --tls_key.");
+ABSL_FLAG(std::string, tls_key, "", "PEM private key of --tls_cert.");
+ABSL_FLAG(std::string, tls_ca, "",
+          "PEM CA certificate(s). learner: actors must present a certificate "
+          "signed by it (mutual TLS). actor: the CA of the learner's "
+          "certificate (turns TLS on).");
+ABSL_FLAG(std::string, tls_server_name, "",
+          "actor: the name to verify in the learner's certificate; empty = "
+          "the host of --learner.");
+ABSL_FLAG(std::string, auth_token_file, "",
+          "File holding a shared token (one word). learner: every call must "
+          "carry it; actor: sent with every call.");
+
 ABSL_FLAG(std::string, metrics_address, "127.0.0.1:0",
           "HOST:PORT of this process's Prometheus /metrics endpoint; port 0 "
           "picks a free port (printed at start); empty turns metrics off. "

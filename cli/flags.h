@@ -34,6 +34,11 @@ ABSL_DECLARE_FLAG(bool, skip_eval);
 ABSL_DECLARE_FLAG(std::vector<std::string>, modes);
 ABSL_DECLARE_FLAG(int64_t, steps);
 ABSL_DECLARE_FLAG(std::string, metrics_address);
+ABSL_DECLARE_FLAG(std::string, tls_cert);
+ABSL_DECLARE_FLAG(std::string, tls_key);
+ABSL_DECLARE_FLAG(std::string, tls_ca);
+ABSL_DECLARE_FLAG(std::string, tls_server_name);
+ABSL_DECLARE_FLAG(std::string, auth_token_file);
 
 ABSL_DECLARE_FLAG(int32_t, seeds);
 ABSL_DECLARE_FLAG(int32_t, parallel);

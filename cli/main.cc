@@ -41,12 +41,14 @@ const std::vector<Command>& Commands() {
       {{"learner"},
        "Run the learner alone (gRPC server, PPO, checkpoints) for actors on "
        "other machines.",
-       {"listen", "run_dir", "resume", "metrics_address", "torch_threads", "config"},
+       {"listen", "run_dir", "resume", "metrics_address", "torch_threads", "config", "tls_cert",
+        "tls_key", "tls_ca", "auth_token_file"},
        RunLearner},
       {{"actor"},
        "Run one actor: register with the learner, step K envs, stream chunks; "
        "reconnects by itself.",
-       {"learner", "envs", "metrics_address", "out"},
+       {"learner", "envs", "metrics_address", "out", "tls_cert", "tls_key", "tls_ca",
+        "tls_server_name", "auth_token_file"},
        RunActor},
       {{"sim", "scenario"},
        "Print the initial state of one episode as JSON.",

@@ -38,6 +38,7 @@
 #include "cli/process.h"
 #include "common/config.h"
 #include "common/files.h"
+#include "common/security.h"
 #include "common/json_writer.h"
 #include "common/signals.h"
 #include "common/stopwatch.h"
@@ -417,6 +418,20 @@ absl::Status RunTrain(const CommandContext& context) {
   return absl::OkStatus();
 }
 
+namespace {
+
+// The credential flags shared by the learner and the actor.
+SecurityFiles SecurityFlags() {
+  SecurityFiles files;
+  files.cert = absl::GetFlag(FLAGS_tls_cert);
+  files.key = absl::GetFlag(FLAGS_tls_key);
+  files.ca = absl::GetFlag(FLAGS_tls_ca);
+  files.token = absl::GetFlag(FLAGS_auth_token_file);
+  return files;
+}
+
+}  // namespace
+
 absl::Status RunLearner(const CommandContext& context) {
   InstallStopSignalHandlers();
   const std::string run_dir = absl::GetFlag(FLAGS_run_dir);
@@ -429,9 +444,24 @@ absl::Status RunLearner(const CommandContext& context) {
   options.torch_threads = absl::GetFlag(FLAGS_torch_threads);
   options.on_update = ProgressPrinter("crowdrl learner", 5.0);
   options.metrics_address = absl::GetFlag(FLAGS_metrics_address);
+  CROWDRL_ASSIGN_OR_RETURN(ServerSecurity security, LoadServerSecurity(SecurityFlags()));
+  const std::string host = options.listen.substr(0, options.listen.rfind(':'));
+  const bool loopback = absl::StartsWith(host, "127.") || host == "localhost" || host == "[::1]";
+  if (!security.tls && !security.token.empty()) {
+    std::fprintf(stderr,
+                 "crowdrl learner: warning: the shared token travels in clear text without TLS "
+                 "(--tls_cert / --tls_key)\n");
+  } else if (!security.tls && security.token.empty() && !loopback) {
+    std::fprintf(stderr,
+                 "crowdrl learner: warning: listening on %s in plaintext with no token: anyone "
+                 "who reaches this port can join the run (docs/reliability.md, \"Who may "
+                 "connect\")\n",
+                 options.listen.c_str());
+  }
+  const std::string security_description = security.Describe();
+  options.security = std::make_shared<const ServerSecurity>(std::move(security));
   CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::Learner> learner,
                            learner::Learner::Create(config, options));
-  const std::string host = options.listen.substr(0, options.listen.rfind(':'));
   const std::string address = absl::StrCat(host, ":", learner->port());
   CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/learner.address", address + "\n"));
   if (!options.metrics_address.empty()) {
@@ -441,9 +471,10 @@ absl::Status RunLearner(const CommandContext& context) {
                  learner->metrics_address().c_str());
   }
   std::fprintf(stderr,
-               "crowdrl learner: listening on %s (%s mode, %d envs x %d steps per update, "
+               "crowdrl learner: listening on %s (%s; %s mode, %d envs x %d steps per update, "
                "budget %s env steps)\n",
-               address.c_str(), config.distributed().mode().c_str(), config.ppo().num_envs(),
+               address.c_str(), security_description.c_str(),
+               config.distributed().mode().c_str(), config.ppo().num_envs(),
                config.ppo().num_steps(), Thousands(config.ppo().total_env_steps()).c_str());
   CROWDRL_RETURN_IF_ERROR(learner->Run());
   std::fprintf(stderr, "crowdrl learner: %s\n", ProgressLine(learner->progress()).c_str());
@@ -460,6 +491,8 @@ absl::Status RunActor(const CommandContext& context) {
   options.num_envs = absl::GetFlag(FLAGS_envs);
   options.summary_path = absl::GetFlag(FLAGS_out);
   options.metrics_address = absl::GetFlag(FLAGS_metrics_address);
+  options.security = SecurityFlags();
+  options.security.server_name = absl::GetFlag(FLAGS_tls_server_name);
   if (options.num_envs < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("--envs must be >= 0, got ", options.num_envs));

@@ -13,6 +13,7 @@ add_library(crowdrl_common
   files.cc
   json_writer.cc
   metrics.cc
+  security.cc
   signals.cc
   tensor_codec.cc
   ${CMAKE_CURRENT_BINARY_DIR}/default_config.cc)

@@ -21,7 +21,12 @@ inline constexpr int kKeepaliveTimeoutMs = 5000;
 // table is in docs/distributed.md). Metrics export each one from the start.
 inline constexpr const char* kChunkRefusalReasons[] = {
     "invalid_tensor", "unknown_lease", "slot_mismatch", "future_version", "duplicate_sequence",
-    "queue_full",     "stale_version", "surplus",       "training_done"};
+    "queue_full",     "stale_version", "surplus",       "training_done", "too_large"};
+
+// Every reason the learner refuses a call for its credentials (UNAUTHENTICATED;
+// common/security.h CheckCall). Metrics export each one from the start.
+inline constexpr const char* kAuthFailureReasons[] = {"missing_token", "bad_token",
+                                                      "no_client_certificate"};
 
 }  // namespace crowdrl
 

@@ -28,6 +28,15 @@ absl::Status CheckFlags(const v1::Tensor& t, const char* name) {
 
 }  // namespace
 
+int64_t MaxChunkBytes(const ChunkSpec& s) {
+  const int64_t t = s.steps, k = s.envs;
+  const int64_t floats = t * k * s.obs_dim + t * k * 2 + 6 * t * k + k * s.gru_hidden + k +
+                         k * s.obs_dim;
+  constexpr int64_t kOutcomeBytes = 80;  // 7 fields, generously
+  constexpr int64_t kFraming = 4096;     // tags, lengths, shapes, reward sums
+  return 4 * floats + t * k * kOutcomeBytes + kFraming;
+}
+
 absl::Status ValidateChunkTensors(const v1::TrajectoryChunk& c, const ChunkSpec& s) {
   const int64_t t = s.steps, k = s.envs;
   CROWDRL_RETURN_IF_ERROR(CheckFloatTensor(c.observations(), {t, k, s.obs_dim}, "observations"));

@@ -20,6 +20,11 @@ struct ChunkSpec {
   int64_t gru_hidden = 0;  // G of the policy
 };
 
+// The largest serialized chunk of this shape: its tensors, one outcome per
+// env step and a margin for the protobuf framing. A bigger one carries
+// something it should not (the hub refuses it "too_large" before parsing).
+int64_t MaxChunkBytes(const ChunkSpec& spec);
+
 // OK or INVALID_ARGUMENT naming the field and what was wrong.
 absl::Status ValidateChunkTensors(const v1::TrajectoryChunk& chunk, const ChunkSpec& spec);
 

@@ -119,6 +119,12 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   }
   const ChunkSpec spec{options_.config.ppo().num_steps(), lease.num_envs, options_.obs_dim,
                        options_.gru_hidden};
+  if (bytes > MaxChunkBytes(spec)) {
+    std::lock_guard<std::mutex> lock(mu_);
+    return Reject(absl::ResourceExhaustedError(
+        absl::StrCat("too_large: ", bytes, " bytes; a chunk of this lease has at most ",
+                     MaxChunkBytes(spec))));
+  }
   const absl::Status tensors = ValidateChunkTensors(chunk, spec);
   std::lock_guard<std::mutex> lock(mu_);
   if (!tensors.ok()) {
@@ -142,6 +148,11 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   queue_.push_back(QueuedChunk{std::move(chunk), std::move(sink), lease.actor_id, bytes});
   queue_cv_.notify_one();
   return absl::OkStatus();
+}
+
+void LearnerHub::CountUnauthenticated(const std::string& reason) {
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.unauthenticated_by_reason[reason] += 1;
 }
 
 void LearnerHub::AddWatcher(WeightsWatcher* watcher) {

@@ -65,6 +65,8 @@ struct HubCounters {
   int64_t bytes_received = 0;       // their serialized size
   int64_t chunks_rejected = 0;      // refused at the door (see rejected_by_reason)
   std::map<std::string, int64_t> rejected_by_reason;
+  // Calls refused UNAUTHENTICATED, by reason (common/security.h).
+  std::map<std::string, int64_t> unauthenticated_by_reason;
   int open_streams = 0;             // trajectory streams now connected
   int live_leases = 0;
 };
@@ -99,6 +101,8 @@ class LearnerHub {
   // ALREADY_EXISTS duplicate sequence, RESOURCE_EXHAUSTED queue full,
   // FAILED_PRECONDITION training done); the reason is counted.
   absl::Status Submit(v1::TrajectoryChunk chunk, int64_t bytes, std::shared_ptr<AckSink> sink);
+  // A call refused for its credentials (counted only).
+  void CountUnauthenticated(const std::string& reason);
   void AddWatcher(WeightsWatcher* watcher);
   void RemoveWatcher(WeightsWatcher* watcher);
 

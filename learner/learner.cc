@@ -192,7 +192,8 @@ absl::Status Learner::Prepare() {
     metrics_->SetPolicyVersion(version);
   }
   hub_ = std::make_unique<LearnerHub>(std::move(hub));
-  CROWDRL_ASSIGN_OR_RETURN(server_, LearnerServer::Start(options_.listen, hub_.get()));
+  CROWDRL_ASSIGN_OR_RETURN(server_, LearnerServer::Start(options_.listen, hub_.get(),
+                                                               options_.security.get()));
   Publish();
   start_ = last_checkpoint_time_ = Clock::now();
   return absl::OkStatus();
@@ -481,6 +482,8 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
   for (const auto& [reason, count] : dropped_) json.Key(reason).Int(count);
   json.EndObject().Key("rejected").BeginObject();
   for (const auto& [reason, count] : hub.rejected_by_reason) json.Key(reason).Int(count);
+  json.EndObject().Key("unauthenticated").BeginObject();
+  for (const auto& [reason, count] : hub.unauthenticated_by_reason) json.Key(reason).Int(count);
   json.EndObject().EndObject();
   return WriteFileAtomically(options_.run_dir + "/summary.json", json.str() + "\n");
 }

@@ -71,6 +71,9 @@ struct LearnerOptions {
   double drain_s = 5.0;
   // HOST:PORT of the Prometheus endpoint (port 0: any free one); empty: none.
   std::string metrics_address;
+  // TLS / client certificates / shared token (common/security.h); null:
+  // plaintext and no checks.
+  std::shared_ptr<const ServerSecurity> security;
 };
 
 // The newest checkpoint under <run_dir>/checkpoints, if any.

@@ -43,6 +43,8 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
                               "Chunks accepted into a training batch")),
       dropped_family_(CounterFamily(r, "crowdrl_learner_chunks_dropped_total",
                                     "Chunks refused or dropped, by reason")),
+      unauthenticated_family_(CounterFamily(r, "crowdrl_learner_unauthenticated_total",
+                                            "Calls refused for their credentials, by reason")),
       connected_actors_(AddGauge(r, "crowdrl_learner_connected_actors",
                                  "Open trajectory streams")),
       policy_lag_(AddHistogram(r, "crowdrl_learner_policy_lag",
@@ -61,6 +63,9 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
                                "Seconds since the last checkpoint (or since start)")) {
   for (const char* reason : kChunkRefusalReasons) {
     dropped_[reason] = &dropped_family_.Add({{"reason", reason}});
+  }
+  for (const char* reason : kAuthFailureReasons) {
+    unauthenticated_[reason] = &unauthenticated_family_.Add({{"reason", reason}});
   }
   auto& episodes = CounterFamily(r, "crowdrl_learner_episodes_total",
                                  "Finished training episodes, by outcome");
@@ -111,6 +116,14 @@ void LearnerMetrics::Sync(const HubCounters& hub, size_t queue_depth,
       it = dropped_.emplace(reason, &dropped_family_.Add({{"reason", reason}})).first;
     }
     add(*it->second, count, &seen_dropped_[reason]);
+  }
+  for (const auto& [reason, count] : hub.unauthenticated_by_reason) {
+    auto it = unauthenticated_.find(reason);
+    if (it == unauthenticated_.end()) {
+      it = unauthenticated_.emplace(reason, &unauthenticated_family_.Add({{"reason", reason}}))
+               .first;
+    }
+    add(*it->second, count, &seen_unauthenticated_[reason]);
   }
   queue_depth_.Set(static_cast<double>(queue_depth));
   connected_actors_.Set(hub.open_streams);

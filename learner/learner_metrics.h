@@ -49,6 +49,8 @@ class LearnerMetrics {
   prometheus::Counter &chunks_received_, &bytes_received_, &chunks_used_;
   prometheus::Family<prometheus::Counter>& dropped_family_;
   std::map<std::string, prometheus::Counter*> dropped_;
+  prometheus::Family<prometheus::Counter>& unauthenticated_family_;
+  std::map<std::string, prometheus::Counter*> unauthenticated_;
   prometheus::Gauge& connected_actors_;
   prometheus::Histogram& policy_lag_;
   std::map<int, prometheus::Counter*> episodes_;  // by EpisodeOutcome::Kind
@@ -57,7 +59,7 @@ class LearnerMetrics {
   prometheus::Gauge& checkpoint_age_;
   // Last values copied from the monotonic sources.
   int64_t seen_received_ = 0, seen_bytes_ = 0, seen_used_ = 0;
-  std::map<std::string, int64_t> seen_dropped_;
+  std::map<std::string, int64_t> seen_dropped_, seen_unauthenticated_;
 };
 
 }  // namespace crowdrl::learner

@@ -9,6 +9,7 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "common/security.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
 
 namespace crowdrl::learner {
@@ -261,16 +262,29 @@ class PolicyStream final : public grpc::ServerWriteReactor<v1::PolicyWeights>,
   bool finished_ = false;
 };
 
+// A call refused before it started (UNAUTHENTICATED).
+template <typename Reactor>
+class RefusedCall final : public Reactor {
+ public:
+  explicit RefusedCall(const grpc::Status& status) { this->Finish(status); }
+  void OnDone() override { delete this; }
+};
+
 }  // namespace
 
 class LearnerServer::Service final : public v1::Learner::CallbackService {
  public:
-  explicit Service(LearnerHub* hub) : hub_(hub) {}
+  Service(LearnerHub* hub, const ServerSecurity* security) : hub_(hub), security_(security) {}
 
   grpc::ServerUnaryReactor* Register(grpc::CallbackServerContext* context,
                                      const v1::RegisterRequest* request,
                                      v1::Lease* response) override {
     grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    const absl::Status allowed = Check(*context);
+    if (!allowed.ok()) {
+      reactor->Finish(ToGrpc(allowed));
+      return reactor;
+    }
     absl::StatusOr<v1::Lease> lease = hub_->Register(*request);
     if (lease.ok()) {
       *response = *std::move(lease);
@@ -283,22 +297,39 @@ class LearnerServer::Service final : public v1::Learner::CallbackService {
 
   grpc::ServerBidiReactor<v1::TrajectoryChunk, v1::ChunkAck>* StreamTrajectories(
       grpc::CallbackServerContext* context) override {
+    const absl::Status allowed = Check(*context);
+    if (!allowed.ok()) {
+      return new RefusedCall<grpc::ServerBidiReactor<v1::TrajectoryChunk, v1::ChunkAck>>(
+          ToGrpc(allowed));
+    }
     return new TrajectoryStream(context, hub_);
   }
 
   grpc::ServerWriteReactor<v1::PolicyWeights>* WatchPolicy(
-      grpc::CallbackServerContext* /*context*/, const v1::WatchPolicyRequest* request) override {
+      grpc::CallbackServerContext* context, const v1::WatchPolicyRequest* request) override {
+    const absl::Status allowed = Check(*context);
+    if (!allowed.ok()) {
+      return new RefusedCall<grpc::ServerWriteReactor<v1::PolicyWeights>>(ToGrpc(allowed));
+    }
     return new PolicyStream(hub_, request->have_version());
   }
 
  private:
+  absl::Status Check(const grpc::CallbackServerContext& context) {
+    if (security_ == nullptr) return absl::OkStatus();
+    absl::Status status = CheckCall(*security_, context);
+    if (!status.ok()) hub_->CountUnauthenticated(LearnerHub::ReasonOf(status));
+    return status;
+  }
+
   LearnerHub* hub_;
+  const ServerSecurity* security_;
 };
 
-absl::StatusOr<std::unique_ptr<LearnerServer>> LearnerServer::Start(const std::string& address,
-                                                                    LearnerHub* hub) {
+absl::StatusOr<std::unique_ptr<LearnerServer>> LearnerServer::Start(
+    const std::string& address, LearnerHub* hub, const ServerSecurity* security) {
   std::unique_ptr<LearnerServer> server(new LearnerServer());
-  server->service_ = std::make_unique<Service>(hub);
+  server->service_ = std::make_unique<Service>(hub, security);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
   const int limit = static_cast<int>(hub->options().config.distributed().max_message_bytes());
@@ -310,7 +341,9 @@ absl::StatusOr<std::unique_ptr<LearnerServer>> LearnerServer::Start(const std::s
   // gRPC turns SO_REUSEPORT on by default: a second learner on the same port
   // would then start and silently share the actors with the first.
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
-  builder.AddListeningPort(address, grpc::InsecureServerCredentials(), &server->port_);
+  builder.AddListeningPort(
+      address, security != nullptr ? security->credentials : grpc::InsecureServerCredentials(),
+      &server->port_);
   builder.RegisterService(server->service_.get());
   server->server_ = builder.BuildAndStart();
   if (server->server_ == nullptr || server->port_ == 0) {

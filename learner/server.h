@@ -11,6 +11,10 @@
 #include "common/protocol.h"
 #include "learner/hub.h"
 
+namespace crowdrl {
+struct ServerSecurity;
+}  // namespace crowdrl
+
 namespace grpc {
 class Server;
 }  // namespace grpc
@@ -20,9 +24,13 @@ namespace crowdrl::learner {
 class LearnerServer {
  public:
   // Listens on `address` (HOST:PORT; port 0 picks a free one) with the
-  // message-size limit of hub->options().config.distributed.
+  // message-size limit of hub->options().config.distributed(). Every Learner
+  // call passes CheckCall(*security) or ends UNAUTHENTICATED (counted by the
+  // hub); null: plaintext, no checks. The health service is always open (for
+  // probes). `security` must outlive the server.
   static absl::StatusOr<std::unique_ptr<LearnerServer>> Start(const std::string& address,
-                                                              LearnerHub* hub);
+                                                              LearnerHub* hub,
+                                                              const ServerSecurity* security);
   ~LearnerServer();
 
   int port() const { return port_; }
