@@ -86,10 +86,22 @@ absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
                                            const std::string& run_dir,
                                            const std::vector<std::string>& extra) {
   if (absl::GetFlag(FLAGS_resume)) {
-    const std::optional<std::string> latest = learner::LatestCheckpoint(run_dir);
-    if (latest.has_value()) {
-      CROWDRL_ASSIGN_OR_RETURN(const learner::CheckpointContents stored,
-                               learner::LoadCheckpoint(*latest));
+    const std::optional<std::string> newest = learner::LatestCheckpoint(run_dir);
+    if (newest.has_value()) {
+      // The config of the newest checkpoint that reads back (the learner sets
+      // unreadable ones aside and resumes from the same one).
+      learner::CheckpointContents stored;
+      std::vector<learner::FailedCheckpoint> failed;
+      CROWDRL_ASSIGN_OR_RETURN(
+          const std::string latest_path,
+          learner::LoadNewestUsable(
+              run_dir + "/checkpoints",
+              [&stored](const std::string& path) -> absl::Status {
+                CROWDRL_ASSIGN_OR_RETURN(stored, learner::LoadCheckpoint(path));
+                return absl::OkStatus();
+              },
+              &failed));
+      const std::string* latest = &latest_path;
       std::vector<std::string> overrides = context.overrides;
       overrides.insert(overrides.end(), extra.begin(), extra.end());
       CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig resumed, OverrideRunConfig(stored.config, overrides));

@@ -6,11 +6,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <sstream>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/config.h"
+#include "common/files.h"
 #include "policy/policy.h"
 #include "policy/weights.h"
 
@@ -28,7 +30,10 @@ std::string CheckpointPath(const std::string& dir, int64_t updates) {
 absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config,
                             const TrainingCounters& counters, policy::ActorCritic& net,
                             torch::optim::Optimizer* optimizer, at::Generator* generator) {
-  const std::string tmp = path + ".tmp";
+  // Serialized in memory, then written by us: LibTorch's file writer throws
+  // from its destructor when the disk is full (std::terminate), and cannot
+  // say which file failed.
+  std::ostringstream bytes;
   try {
     torch::serialize::OutputArchive archive;
     archive.write("format", c10::IValue(std::string(kFormat)));
@@ -43,17 +48,15 @@ absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config
       optimizer->save(opt);
       archive.write("optimizer", opt);
     }
-    archive.save_to(tmp);
+    archive.save_to(bytes);
   } catch (const c10::Error& e) {
-    std::remove(tmp.c_str());
-    return absl::InternalError(
-        absl::StrCat("writing checkpoint ", path, " failed: ", e.what_without_backtrace()));
+    return absl::InternalError(absl::StrCat("serializing checkpoint ", path,
+                                            " failed: ", e.what_without_backtrace()));
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
+  const absl::Status written = WriteFileAtomically(path, bytes.str());
+  if (!written.ok()) {
     return absl::InternalError(
-        absl::StrCat("renaming ", tmp, " to ", path, " failed: ", ec.message()));
+        absl::StrCat("writing checkpoint ", path, " failed: ", written.message()));
   }
   return absl::OkStatus();
 }
@@ -121,6 +124,21 @@ absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
         absl::StrCat("checkpoint ", path, " is corrupt or truncated: ", e.what()));
   }
   return out;
+}
+
+absl::StatusOr<std::string> LoadNewestUsable(
+    const std::string& dir, const std::function<absl::Status(const std::string&)>& load,
+    std::vector<FailedCheckpoint>* failed) {
+  const std::vector<std::string> all = ListCheckpoints(dir);
+  if (all.empty()) return absl::NotFoundError(absl::StrCat("no checkpoint in ", dir));
+  std::string errors;
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {
+    const absl::Status status = load(*it);
+    if (status.ok()) return *it;
+    failed->push_back({*it, status});
+    absl::StrAppend(&errors, errors.empty() ? "" : "; ", status.message());
+  }
+  return absl::DataLossError(absl::StrCat("no usable checkpoint in ", dir, ": ", errors));
 }
 
 std::vector<std::string> ListCheckpoints(const std::string& dir) {

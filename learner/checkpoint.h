@@ -7,6 +7,7 @@
 #define CROWDRL_LEARNER_CHECKPOINT_H_
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,18 @@ absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
                                                   policy::ActorCritic* expected = nullptr,
                                                   torch::optim::Optimizer* optimizer = nullptr,
                                                   at::Generator* generator = nullptr);
+
+// Tries `load` on the checkpoints of dir, newest first, until one succeeds;
+// returns its path. Those that failed go to *failed (path, error), newest
+// first. DATA_LOSS naming dir and every error when none loads, NOT_FOUND
+// when there is none.
+struct FailedCheckpoint {
+  std::string path;
+  absl::Status error;
+};
+absl::StatusOr<std::string> LoadNewestUsable(
+    const std::string& dir, const std::function<absl::Status(const std::string&)>& load,
+    std::vector<FailedCheckpoint>* failed);
 
 // Checkpoint files in dir, oldest first.
 std::vector<std::string> ListCheckpoints(const std::string& dir);

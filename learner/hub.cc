@@ -37,6 +37,14 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
     return absl::InvalidArgumentError(absl::StrCat(
         "num_envs must be in [0, ", env::kMaxEnvsPerActor, "], got ", request.num_envs()));
   }
+  const ChunkSpec spec{options_.config.ppo().num_steps(), num_envs, options_.obs_dim,
+                       options_.gru_hidden};
+  if (MaxChunkBytes(spec) > options_.config.distributed().max_message_bytes()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "num_envs ", num_envs, ": a chunk could reach ", MaxChunkBytes(spec),
+        " bytes, more than distributed.max_message_bytes (",
+        options_.config.distributed().max_message_bytes(), ")"));
+  }
   // A re-registering actor gives up its previous lease.
   const auto previous = lease_of_actor_.find(request.actor_id());
   if (previous != lease_of_actor_.end()) {

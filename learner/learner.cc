@@ -141,16 +141,13 @@ absl::Status Learner::Prepare() {
   CROWDRL_ASSIGN_OR_RETURN(const PersistedState state, ReadState(StatePath(dir)));
   int64_t version = 0;
   if (options_.resume && latest.has_value()) {
-    CROWDRL_ASSIGN_OR_RETURN(
-        const CheckpointContents restored,
-        LoadCheckpoint(*latest, &ppo_.net(), &ppo_.optimizer(), &ppo_.generator()));
-    counters_ = restored.counters;
+    CROWDRL_ASSIGN_OR_RETURN(const std::string restored_from, RestoreNewestUsable());
     resumed_ = true;
-    last_checkpoint_ = *latest;
+    last_checkpoint_ = restored_from;
     CROWDRL_RETURN_IF_ERROR(TruncateCurves(CurvesPath(dir), counters_.updates));
     std::fprintf(stderr,
                  "crowdrl learner: resuming from %s: update %lld, %lld env steps, version %lld\n",
-                 latest->c_str(), static_cast<long long>(counters_.updates),
+                 restored_from.c_str(), static_cast<long long>(counters_.updates),
                  static_cast<long long>(counters_.env_steps),
                  static_cast<long long>(counters_.policy_version));
     version = counters_.policy_version;
@@ -197,6 +194,32 @@ absl::Status Learner::Prepare() {
   Publish();
   start_ = last_checkpoint_time_ = Clock::now();
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::string> Learner::RestoreNewestUsable() {
+  std::vector<FailedCheckpoint> failed;
+  absl::StatusOr<std::string> restored = LoadNewestUsable(
+      CheckpointDir(options_.run_dir),
+      [this](const std::string& path) -> absl::Status {
+        // A partly loaded checkpoint is overwritten by the next load.
+        CROWDRL_ASSIGN_OR_RETURN(
+            const CheckpointContents contents,
+            LoadCheckpoint(path, &ppo_.net(), &ppo_.optimizer(), &ppo_.generator()));
+        counters_ = contents.counters;
+        return absl::OkStatus();
+      },
+      &failed);
+  // Unreadable newer checkpoints are moved aside: kept for a post-mortem, no
+  // longer counted by keep_last nor tried again.
+  for (const FailedCheckpoint& f : failed) {
+    const std::string aside = f.path + ".unusable";
+    std::error_code ec;
+    std::filesystem::rename(f.path, aside, ec);
+    std::fprintf(stderr, "crowdrl learner: warning: %s; moved to %s%s\n",
+                 std::string(f.error.message()).c_str(), aside.c_str(),
+                 ec ? " (rename failed)" : "");
+  }
+  return restored;
 }
 
 void Learner::SyncMetrics() {
@@ -435,10 +458,23 @@ absl::Status Learner::Run() {
       checkpointed_at = counters_.updates;
     }
   }
-  hub_->FinishTraining();
   if (status.ok() && checkpointed_at != counters_.updates && counters_.updates > 0) {
     status = WriteCheckpoint();
   }
+  if (!status.ok()) {
+    // The run directory failed (unwritable, full, removed): stop rather than
+    // train on without checkpoints or curves. The actors are not told the run
+    // finished: they keep reconnecting until a learner resumes the run.
+    std::fprintf(stderr,
+                 "crowdrl learner: stopping: %s; the newest checkpoint is %s; fix the run "
+                 "directory and restart with --resume\n",
+                 std::string(status.message()).c_str(),
+                 last_checkpoint_.empty() ? "none" : last_checkpoint_.c_str());
+    server_->Shutdown(0.0);
+    WriteSummary(status).IgnoreError();
+    return status;
+  }
+  hub_->FinishTraining();
   // Tell the actors; give them a moment to disconnect by themselves.
   const Clock::time_point drain_start = Clock::now();
   while (true) {

@@ -103,6 +103,9 @@ class Learner {
  private:
   Learner(const v1::RunConfig& config, LearnerOptions options, policy::ActorCritic net);
   absl::Status Prepare();
+  // Loads the newest checkpoint that reads back (net, optimizer, generator,
+  // counters); unreadable newer ones are moved aside. Returns its path.
+  absl::StatusOr<std::string> RestoreNewestUsable();
   // Accept or drop one chunk (sync / async rules); acknowledges it.
   void Process(QueuedChunk queued);
   void Ack(const QueuedChunk& q, bool accepted, int code, const std::string& reason,

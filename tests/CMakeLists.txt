@@ -83,3 +83,7 @@ crowdrl_test(multihost_test integration
   SOURCES integration/multihost_test.cc
   LIBS absl::strings)
 add_dependencies(multihost_test crowdrl)
+crowdrl_test(faults_test integration
+  SOURCES integration/faults_test.cc
+  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+add_dependencies(faults_test crowdrl)

@@ -17,6 +17,7 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
+#include "tests/integration/hand_client.h"
 #include "tests/integration/run_files.h"
 #include "tests/test_util.h"
 
@@ -33,11 +34,6 @@ std::vector<std::string> Args(std::vector<std::string> args,
   return args;
 }
 
-std::string Tail(const std::string& path) {
-  if (!std::filesystem::exists(path)) return "(no " + path + ")";
-  const std::string text = ReadFileOrDie(path);
-  return text.size() > 4000 ? text.substr(text.size() - 4000) : text;
-}
 
 TEST(DistributedTest, SyncTrainWithTwoActorsAgreesOnCounters) {
   const std::string dir = MakeTempDir("sync_train");
@@ -75,78 +71,6 @@ TEST(DistributedTest, SyncTrainWithTwoActorsAgreesOnCounters) {
   }
   EXPECT_EQ(accepted, 2400);
   EXPECT_TRUE(std::filesystem::exists(dir + "/checkpoints/ckpt-000000005.pt"));
-}
-
-// A client that registers like an actor and sends chunks by hand.
-class HandClient {
- public:
-  explicit HandClient(const std::string& address)
-      : stub_(v1::Learner::NewStub(
-            grpc::CreateChannel(address, grpc::InsecureChannelCredentials()))) {}
-
-  grpc::Status Register(v1::Lease* lease) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    v1::RegisterRequest request;
-    request.set_actor_id("hand-client");
-    return stub_->Register(&context, request, lease);
-  }
-
-  // Waits until the learner publishes at least `version`.
-  bool WaitForVersion(int64_t version, double timeout_s) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() +
-                         std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
-    v1::WatchPolicyRequest request;
-    request.set_have_version(-1);
-    auto reader = stub_->WatchPolicy(&context, request);
-    v1::PolicyWeights w;
-    bool reached = false;
-    while (reader->Read(&w)) {
-      if (w.policy_version() >= version && w.part() + 1 == w.num_parts()) {
-        reached = true;
-        break;
-      }
-    }
-    context.TryCancel();
-    reader->Finish();
-    return reached;
-  }
-
-  v1::Learner::Stub* stub() { return stub_.get(); }
-
- private:
-  std::unique_ptr<v1::Learner::Stub> stub_;
-};
-
-// A well-formed chunk of zeros for the lease (T x K x D of the run).
-v1::TrajectoryChunk ZeroChunk(const v1::Lease& lease, int64_t sequence, int64_t version) {
-  const v1::RunConfig& c = lease.config();
-  const int64_t t = c.ppo().num_steps(), k = lease.num_envs();
-  const int64_t d = env::CrowdEnv::ObservationSize(ToEnvParams(c.env()));
-  const int64_t g = 128;  // lite GRU
-  v1::TrajectoryChunk chunk;
-  chunk.set_actor_slot(lease.actor_slot());
-  chunk.set_lease_id(lease.lease_id());
-  chunk.set_sequence(sequence);
-  chunk.set_policy_version(version);
-  auto zeros = [](std::vector<int64_t> shape, v1::Tensor* out) {
-    int64_t n = 1;
-    for (int64_t s : shape) n *= s;
-    const std::vector<float> data(n, 0.0f);
-    EncodeFloatTensor(data.data(), shape, out);
-  };
-  zeros({t, k, d}, chunk.mutable_observations());
-  zeros({t, k}, chunk.mutable_starts());
-  zeros({k, g}, chunk.mutable_initial_hidden());
-  zeros({t, k, 2}, chunk.mutable_actions());
-  zeros({t, k}, chunk.mutable_log_probs());
-  zeros({t, k}, chunk.mutable_values());
-  zeros({t, k}, chunk.mutable_rewards());
-  zeros({t, k}, chunk.mutable_dones());
-  zeros({k}, chunk.mutable_bootstrap_value());
-  zeros({k, d}, chunk.mutable_bootstrap_observation());
-  return chunk;
 }
 
 TEST(DistributedTest, AsyncDropsStaleChunkAndRejectsMalformedOnes) {

@@ -166,6 +166,45 @@ TEST(HubTest, SubmitQueuesValidChunksAndRejectsTheRest) {
   EXPECT_EQ(hub.Register(Request("b")).status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
+TEST(HubTest, SizeLimitsAreEnforcedAtRegistrationAndSubmission) {
+  HubOptions o = Options();
+  LearnerHub hub(o);
+  auto lease = hub.Register(Request("a"));
+  ASSERT_TRUE(lease.ok());
+  const ChunkSpec spec{o.config.ppo().num_steps(), lease->num_envs(), o.obs_dim, o.gru_hidden};
+  // A real chunk (no episodes) fits its bound, with room for outcomes only.
+  const v1::TrajectoryChunk chunk = Chunk(o, *lease, 0, 3);
+  const int64_t real = static_cast<int64_t>(chunk.ByteSizeLong());
+  EXPECT_LT(real, MaxChunkBytes(spec));
+  EXPECT_LT(MaxChunkBytes(spec) - real, 4096 + spec.steps * spec.envs * 80 + 1);
+  auto sink = std::make_shared<RecordingSink>();
+  const absl::Status big = hub.Submit(chunk, MaxChunkBytes(spec) + 1, sink);
+  EXPECT_EQ(big.code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(LearnerHub::ReasonOf(big), "too_large");
+  CROWDRL_EXPECT_OK(hub.Submit(chunk, real, sink));
+  EXPECT_EQ(hub.counters().rejected_by_reason.at("too_large"), 1);
+
+  // An actor asking for more envs than one message can carry is refused.
+  o.config.mutable_distributed()->set_max_message_bytes(MaxChunkBytes(spec));
+  LearnerHub tight(o);
+  CROWDRL_EXPECT_OK(tight.Register(Request("fits", lease->num_envs())).status());
+  const absl::Status refused = tight.Register(Request("too_many", lease->num_envs() + 1)).status();
+  EXPECT_EQ(refused.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(refused.message().find("distributed.max_message_bytes"), std::string::npos)
+      << refused;
+}
+
+TEST(HubTest, UnauthenticatedCallsAreCountedByReason) {
+  LearnerHub hub(Options());
+  hub.CountUnauthenticated("bad_token");
+  hub.CountUnauthenticated("bad_token");
+  hub.CountUnauthenticated("missing_token");
+  const HubCounters c = hub.counters();
+  EXPECT_EQ(c.unauthenticated_by_reason.at("bad_token"), 2);
+  EXPECT_EQ(c.unauthenticated_by_reason.at("missing_token"), 1);
+  EXPECT_EQ(c.chunks_rejected, 0);
+}
+
 class RecordingWatcher : public WeightsWatcher {
  public:
   void Offer(std::shared_ptr<const PublishedWeights> w) override { versions.push_back(w->version); }
