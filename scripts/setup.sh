@@ -14,6 +14,7 @@ PACKAGES=(
   libeigen3-dev libabsl-dev prometheus-cpp-dev libgtest-dev libgmock-dev
   libbenchmark-dev
   prometheus  # promtool and the server, for the monitoring tests
+  openssl     # scripts/make_certs.sh, for the TLS tests
 )
 
 as_root() {

@@ -87,3 +87,7 @@ crowdrl_test(faults_test integration
   SOURCES integration/faults_test.cc
   LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(faults_test crowdrl)
+crowdrl_test(security_test integration
+  SOURCES integration/security_test.cc
+  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+add_dependencies(security_test crowdrl)
