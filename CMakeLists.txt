@@ -16,6 +16,9 @@ endif()
 option(CROWDRL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(CROWDRL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(CROWDRL_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(CROWDRL_FUZZ "Build the libFuzzer targets (clang; scripts/fuzz.sh)" OFF)
+set(CROWDRL_SANITIZE "" CACHE STRING
+    "Sanitizers for every target, e.g. address,undefined or thread (scripts/sanitize.sh)")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -29,6 +32,22 @@ add_library(crowdrl_warnings INTERFACE)
 target_compile_options(crowdrl_warnings INTERFACE -Wall -Wextra -Wpedantic)
 if(CROWDRL_WERROR)
   target_compile_options(crowdrl_warnings INTERFACE -Werror)
+endif()
+
+if(CROWDRL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CROWDRL_FUZZ needs clang: -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage instrumentation everywhere; the fuzz binaries add the driver.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(CROWDRL_SANITIZE)
+  add_compile_options(-fsanitize=${CROWDRL_SANITIZE} -fno-omit-frame-pointer)
+  if(CROWDRL_SANITIZE MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)  # a finding fails the test
+  endif()
+  add_link_options(-fsanitize=${CROWDRL_SANITIZE})
 endif()
 
 find_package(Threads REQUIRED)

@@ -41,6 +41,9 @@ crowdrl_test(configs_conformance_test unit
 crowdrl_test(hub_test unit
   SOURCES learner/hub_test.cc
   LIBS crowdrl_learner_service crowdrl_env crowdrl_common)
+crowdrl_test(server_test unit
+  SOURCES learner/server_test.cc
+  LIBS crowdrl_learner_service crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 crowdrl_test(learner_test unit
   SOURCES policy/networks_test.cc policy/rollout_test.cc learner/ppo_test.cc
           learner/checkpoint_test.cc
@@ -91,3 +94,5 @@ crowdrl_test(security_test integration
   SOURCES integration/security_test.cc
   LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(security_test crowdrl)
+
+add_subdirectory(fuzz)

@@ -1,0 +1,105 @@
+// Writes the seed corpus of chunk_fuzzer into DIR: serialized chunks for the
+// fuzzer's spec (T 4, K 2, D 12, G 3, lease 1, slot 0, version 2), one
+// well-formed with episodes and variants spoiled one field at a time.
+// Usage: make_chunk_seeds DIR   (the committed corpus is tests/fuzz/corpus/chunk)
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "common/tensor_codec.h"
+#include "crowdrl/v1/learner.pb.h"
+
+namespace {
+
+using crowdrl::v1::TrajectoryChunk;
+
+void Fill(std::vector<int64_t> shape, float value, crowdrl::v1::Tensor* out) {
+  int64_t n = 1;
+  for (int64_t s : shape) n *= s;
+  std::vector<float> data(static_cast<size_t>(n), value);
+  crowdrl::EncodeFloatTensor(data.data(), shape, out);
+}
+
+TrajectoryChunk Good(int64_t sequence) {
+  const int64_t t = 4, k = 2, d = 12, g = 3;
+  TrajectoryChunk c;
+  c.set_actor_slot(0);
+  c.set_lease_id(1);
+  c.set_sequence(sequence);
+  c.set_policy_version(2);
+  Fill({t, k, d}, 0.5f, c.mutable_observations());
+  Fill({t, k}, 0.0f, c.mutable_starts());
+  Fill({k, g}, 0.1f, c.mutable_initial_hidden());
+  Fill({t, k, 2}, -0.3f, c.mutable_actions());
+  Fill({t, k}, -1.2f, c.mutable_log_probs());
+  Fill({t, k}, 0.7f, c.mutable_values());
+  Fill({t, k}, 0.01f, c.mutable_rewards());
+  Fill({t, k}, 0.0f, c.mutable_dones());
+  Fill({k}, 0.2f, c.mutable_bootstrap_value());
+  Fill({k, d}, 0.5f, c.mutable_bootstrap_observation());
+  c.mutable_reward_terms()->set_goal(10);
+  c.mutable_reward_terms()->set_pot(0.3);
+  auto* e = c.add_episodes();
+  e->set_kind(crowdrl::v1::EpisodeOutcome::KIND_REACH_GOAL);
+  e->set_seed(7);
+  e->set_steps(3);
+  e->set_episode_return(9.5);
+  e->set_navigation_time_s(0.75);
+  e->set_path_length_m(1.2);
+  return c;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s DIR\n", argv[0]);
+    return 2;
+  }
+  const std::string dir = argv[1];
+  std::vector<std::pair<std::string, TrajectoryChunk>> seeds;
+  seeds.emplace_back("good", Good(0));
+  {
+    TrajectoryChunk c = Good(1);
+    std::vector<float> r = crowdrl::DecodeFloats(c.rewards());
+    r[1] = std::nanf("");
+    crowdrl::EncodeFloatTensor(r.data(), {4, 2}, c.mutable_rewards());
+    seeds.emplace_back("nan_reward", c);
+  }
+  {
+    TrajectoryChunk c = Good(2);
+    c.mutable_observations()->set_shape(2, 11);
+    seeds.emplace_back("wrong_shape", c);
+  }
+  {
+    TrajectoryChunk c = Good(3);
+    c.mutable_dones()->set_dtype(crowdrl::v1::Tensor::DTYPE_UINT8);
+    seeds.emplace_back("wrong_dtype", c);
+  }
+  {
+    TrajectoryChunk c = Good(4);
+    c.mutable_values()->mutable_data()->resize(5);
+    seeds.emplace_back("truncated", c);
+  }
+  {
+    TrajectoryChunk c = Good(5);
+    c.set_policy_version(99);
+    seeds.emplace_back("future_version", c);
+  }
+  {
+    TrajectoryChunk c = Good(6);
+    c.mutable_episodes(0)->set_kind(crowdrl::v1::EpisodeOutcome::KIND_UNSPECIFIED);
+    seeds.emplace_back("bad_episode", c);
+  }
+  for (const auto& [name, chunk] : seeds) {
+    std::ofstream out(dir + "/" + name, std::ios::binary);
+    if (!chunk.SerializeToOstream(&out)) {
+      std::fprintf(stderr, "cannot write %s/%s\n", dir.c_str(), name.c_str());
+      return 1;
+    }
+  }
+  std::printf("wrote %zu seeds to %s\n", seeds.size(), dir.c_str());
+  return 0;
+}
