@@ -15,6 +15,7 @@ PACKAGES=(
   libbenchmark-dev
   prometheus  # promtool and the server, for the monitoring tests
   openssl     # scripts/make_certs.sh, for the TLS tests
+  clang libclang-rt-14-dev  # scripts/fuzz.sh (libFuzzer), the slow suite
 )
 
 as_root() {

@@ -96,3 +96,8 @@ crowdrl_test(security_test integration
 add_dependencies(security_test crowdrl)
 
 add_subdirectory(fuzz)
+
+# The 10-minute soak with 4 actors (RSS / descriptor growth): slow suite.
+add_test(NAME Soak COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak.sh 600 4)
+set_tests_properties(Soak PROPERTIES LABELS slow TIMEOUT 1500
+                     ENVIRONMENT CROWDRL_BIN=$<TARGET_FILE:crowdrl>)

@@ -40,10 +40,18 @@ groups:
           summary: "90% of the training chunks are more than 2 versions old"
           description: "Policy lag p90 {{ $value }} on {{ $labels.instance }}: the learner is slower than the actors (async mode)."
       - alert: CrowdrlMalformedChunks
-        expr: rate(crowdrl_learner_chunks_dropped_total{reason=~"invalid_tensor|slot_mismatch|future_version|unknown_lease"}[5m]) > 0
+        expr: rate(crowdrl_learner_chunks_dropped_total{reason=~"invalid_tensor|slot_mismatch|future_version|unknown_lease|too_large"}[5m]) > 0
         for: 5m
         labels:
           severity: warning
         annotations:
           summary: "The learner keeps refusing malformed chunks"
           description: "Reason {{ $labels.reason }} on {{ $labels.instance }}: a misconfigured or foreign actor."
+      - alert: CrowdrlUnauthenticatedCalls
+        expr: rate(crowdrl_learner_unauthenticated_total[5m]) > 0
+        for: 5m
+        labels:
+          severity: warning
+        annotations:
+          summary: "Clients without valid credentials keep calling the learner"
+          description: "Reason {{ $labels.reason }} on {{ $labels.instance }}: an actor with a stale token or certificate, or a stranger."
