@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # A bounded soak of the distributed run (docs/reliability.md, "Long runs"):
-# one learner (async mode, checkpoints every 30 s) and ACTORS actor processes
+# one learner (async mode, ppo.num_envs = ACTORS x 8 envs, checkpoints every
+# 30 s) and ACTORS actor processes
 # on loopback for SECONDS, sampling every process's resident memory (VmRSS),
 # open file descriptors and threads every 10 s into soak.csv. After the
 # warm-up (the first quarter, at least 60 s) the mean of the last quarter is
@@ -29,6 +30,7 @@ trap cleanup EXIT
 
 "$bin" learner --listen=127.0.0.1:0 --run_dir="$run" --metrics_address= \
   --set distributed.mode=async --set ppo.total_env_steps=1000000000 \
+  --set distributed.envs_per_actor=8 --set ppo.num_envs=$((8 * actors)) \
   --set checkpoint.every_seconds=30 --set checkpoint.every_updates=0 \
   --set checkpoint.keep_last=2 >"$out/learner.log" 2>&1 &
 learner=$!
