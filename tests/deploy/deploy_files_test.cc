@@ -173,7 +173,8 @@ std::map<std::string, std::string> ComposeServices(const std::string& compose) {
 TEST(DeployFilesTest, KustomizeRendersEveryOverlayAndTheGridJob) {
   const std::string small = Kustomize("deploy/k8s/overlays/small");
   const std::string large = Kustomize("deploy/k8s/overlays/large");
-  for (const std::string* y : {&small, &large}) {
+  const std::string secure = Kustomize("deploy/k8s/overlays/secure");
+  for (const std::string* y : {&small, &large, &secure}) {
     std::multiset<std::string> kinds;
     for (const std::string& d : Documents(*y)) kinds.insert(KindOf(d));
     EXPECT_EQ(kinds, (std::multiset<std::string>{"ConfigMap", "Deployment", "Service",
@@ -209,10 +210,44 @@ TEST(DeployFilesTest, KustomizeRendersEveryOverlayAndTheGridJob) {
   EXPECT_EQ(FlagValue(args, "cell"), "$(CELL)");
 }
 
+TEST(DeployFilesTest, SecureOverlayMountsTheSecretAndProbesOverTcp) {
+  const std::string secure = Kustomize("deploy/k8s/overlays/secure");
+  const std::string sts = DocumentOfKind(secure, "StatefulSet");
+  const std::string actors = DocumentOfKind(secure, "Deployment");
+  const std::vector<std::string> learner_args = ListUnder(sts, "args");
+  const std::vector<std::string> actor_args = ListUnder(actors, "args");
+  // Every credential flag points into the mounted Secret, whose file names
+  // are those scripts/make_certs.sh writes.
+  const std::string dir = "/etc/crowdrl-tls/";
+  EXPECT_EQ(FlagValue(learner_args, "tls_cert"), dir + "learner.pem");
+  EXPECT_EQ(FlagValue(learner_args, "tls_key"), dir + "learner.key");
+  EXPECT_EQ(FlagValue(learner_args, "tls_ca"), dir + "ca.pem");
+  EXPECT_EQ(FlagValue(learner_args, "auth_token_file"), dir + "token");
+  EXPECT_EQ(FlagValue(actor_args, "tls_ca"), dir + "ca.pem");
+  EXPECT_EQ(FlagValue(actor_args, "tls_cert"), dir + "actor.pem");
+  EXPECT_EQ(FlagValue(actor_args, "tls_key"), dir + "actor.key");
+  EXPECT_EQ(FlagValue(actor_args, "auth_token_file"), dir + "token");
+  // The base's other arguments survive the patch.
+  EXPECT_EQ(FlagValue(learner_args, "listen"), "0.0.0.0:50051");
+  EXPECT_EQ(FlagValue(actor_args, "learner"), "crowdrl-learner:50051");
+  const std::string script = ReadFileOrDie(SourcePath("scripts/make_certs.sh"));
+  for (const char* file : {"ca.pem", "learner.pem", "learner.key", "actor.pem", "actor.key"}) {
+    EXPECT_NE(script.find(file), std::string::npos) << file;
+  }
+  for (const std::string* d : {&sts, &actors}) {
+    EXPECT_NE(d->find("mountPath: /etc/crowdrl-tls"), std::string::npos);
+    EXPECT_NE(d->find("secretName: crowdrl-tls"), std::string::npos);
+    EXPECT_NE(d->find("fsGroup: 10001"), std::string::npos);
+  }
+  // Kubernetes' gRPC probe cannot speak TLS: TCP probes instead.
+  EXPECT_EQ(sts.find("grpc:"), std::string::npos) << sts;
+  EXPECT_NE(sts.find("tcpSocket:"), std::string::npos);
+}
+
 TEST(DeployFilesTest, EveryCrowdrlFlagExistsAndBelongsToItsCommand) {
   std::vector<Invocation> all;
   for (const char* dir : {"deploy/k8s/overlays/small", "deploy/k8s/overlays/large",
-                          "deploy/k8s/grid"}) {
+                          "deploy/k8s/overlays/secure", "deploy/k8s/grid"}) {
     for (const std::string& d : Documents(Kustomize(dir))) {
       if (d.find("image: crowdrl:") == std::string::npos) continue;
       all.push_back({std::string(dir) + " " + KindOf(d), ListUnder(d, "args")});
@@ -223,7 +258,7 @@ TEST(DeployFilesTest, EveryCrowdrlFlagExistsAndBelongsToItsCommand) {
     if (block.find("<<: *image") == std::string::npos) continue;
     all.push_back({"compose " + service, ListUnder(block, "command")});
   }
-  ASSERT_EQ(all.size(), 2u + 2u + 1u + 2u);  // learner, actor x 2 overlays; grid; compose x 2
+  ASSERT_EQ(all.size(), 3u * 2u + 1u + 2u);  // learner, actor x 3 overlays; grid; compose x 2
   for (const Invocation& inv : all) CheckFlags(inv);
 }
 
