@@ -1,6 +1,8 @@
 #include "common/metrics.h"
 
 #include <exception>
+#include <mutex>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "prometheus/exposer.h"
@@ -29,9 +31,15 @@ absl::StatusOr<std::unique_ptr<MetricsServer>> MetricsServer::Start(const std::s
 }
 
 // civetweb's stop waits for its threads (about 1.5 s here), which every
-// crowdrl process would pay at exit. The endpoint is left running instead; its
-// socket closes when the process ends.
-MetricsServer::~MetricsServer() { (void)exposer_.release(); }
+// crowdrl process would pay at exit. The endpoint is parked instead, serving
+// until the process ends (its socket closes then); the list keeps it
+// reachable, so LeakSanitizer does not count it as lost.
+MetricsServer::~MetricsServer() {
+  static std::mutex mu;
+  static auto* parked = new std::vector<std::unique_ptr<prometheus::Exposer>>();
+  std::lock_guard<std::mutex> lock(mu);
+  parked->push_back(std::move(exposer_));
+}
 
 prometheus::Counter& AddCounter(prometheus::Registry& registry, const std::string& name,
                                 const std::string& help) {

@@ -391,6 +391,13 @@ TEST(DeployFilesTest, RuntimeImageInstallsEveryLibraryTheBinaryLinks) {
     const size_t arrow = line.find("=> /");
     if (arrow == absl::string_view::npos) continue;
     const std::string lib(line.substr(arrow + 3, line.find(" (") - arrow - 3));
+    // A sanitizer build (scripts/sanitize.sh) links the sanitizer runtimes,
+    // which the image's release build does not.
+    const std::string name = fs::path(lib).filename().string();
+    if (absl::StartsWith(name, "libasan.") || absl::StartsWith(name, "libubsan.") ||
+        absl::StartsWith(name, "libtsan.") || absl::StartsWith(name, "liblsan.")) {
+      continue;
+    }
     query.push_back(fs::canonical(lib).string());
   }
   std::string owners;

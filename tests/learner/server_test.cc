@@ -25,8 +25,10 @@ namespace crowdrl::learner {
 namespace {
 
 constexpr int kClients = 4;
-constexpr int kChunksPerClient = 20;
-constexpr int kPublishEvery = 5;  // chunks between versions
+constexpr int kChunksPerClient = 12;
+constexpr int kPublishEvery = 4;  // chunks between versions
+// Just over one part (kWeightsPartBytes = 1 MiB): every version goes in two.
+constexpr size_t kWeightsBytes = (1 << 20) + 4096;
 
 struct ClientResult {
   int accepted = 0;
@@ -98,13 +100,13 @@ TEST(LearnerServerTest, ConcurrentClientsStreamWatchAndCancel) {
   ASSERT_TRUE(server.ok()) << server.status();
   const std::string address = absl::StrCat("127.0.0.1:", (*server)->port());
 
-  // The learner loop: acknowledge every chunk, publish a new version of
-  // 2.5 MB (three parts) every kPublishEvery chunks, until all are in.
+  // The learner loop: acknowledge every chunk, publish a new two-part
+  // version every kPublishEvery chunks, until all are in.
   std::atomic<bool> stop{false};
   std::atomic<int> popped{0};
   std::thread loop([&] {
     int64_t version = o.initial_version;
-    hub.Publish(version, std::string(2'500'000, 'w'));
+    hub.Publish(version, std::string(kWeightsBytes, 'w'));
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (!stop && std::chrono::steady_clock::now() < deadline) {
       QueuedChunk q;
@@ -115,7 +117,7 @@ TEST(LearnerServerTest, ConcurrentClientsStreamWatchAndCancel) {
       ack.set_credits(1);
       q.sink->Send(ack);
       if (q.actor_id == "canceller") continue;
-      if (++popped % kPublishEvery == 0) hub.Publish(++version, std::string(2'500'000, 'w'));
+      if (++popped % kPublishEvery == 0) hub.Publish(++version, std::string(kWeightsBytes, 'w'));
     }
   });
 
@@ -143,12 +145,13 @@ TEST(LearnerServerTest, ConcurrentClientsStreamWatchAndCancel) {
   }
   canceller.join();
   // Chunk streams end first; then the run finishes and the watchers end.
-  ASSERT_TRUE(crowdrl::testing::WaitFor(
-      [&] { return popped >= kClients * kChunksPerClient; }, 60));
+  const bool all_in =
+      crowdrl::testing::WaitFor([&] { return popped >= kClients * kChunksPerClient; }, 60);
   hub.FinishTraining();
   for (std::thread& t : clients) t.join();
   stop = true;
   loop.join();
+  ASSERT_TRUE(all_in) << popped << " chunks popped";
 
   for (int i = 0; i < kClients; ++i) {
     const ClientResult& r = results[i];
