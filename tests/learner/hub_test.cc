@@ -2,7 +2,12 @@
 // validation, without gRPC or LibTorch.
 #include "learner/hub.h"
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <mutex>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include "common/config.h"
@@ -178,6 +183,109 @@ TEST(HubTest, WatchersGetTheCurrentVersionAtOnceThenEveryNewOne) {
   hub.RemoveWatcher(&w);
   hub.Publish(5, "w5");
   EXPECT_EQ(w.versions.size(), 2u);
+}
+
+// Submitters, the loop, a publisher, watchers coming and going and a reader
+// of the counters, all at once (the ThreadSanitizer build runs this: the hub
+// is what the gRPC threads and the learner loop share).
+TEST(HubTest, ConcurrentSubmitPopPublishAndWatch) {
+  constexpr int kActors = 4;
+  constexpr int kChunks = 40;
+  const HubOptions o = Options();  // queue of 3: submitters must retry
+  LearnerHub hub(o);
+  std::vector<v1::Lease> leases;
+  for (int a = 0; a < kActors; ++a) {
+    auto lease = hub.Register(Request("actor-" + std::to_string(a)));
+    ASSERT_TRUE(lease.ok());
+    leases.push_back(*lease);
+  }
+  struct CountingSink : AckSink {
+    void Send(const v1::ChunkAck&) override { acks.fetch_add(1); }
+    std::atomic<int> acks{0};
+  };
+  auto sink = std::make_shared<CountingSink>();
+  struct CountingWatcher : WeightsWatcher {
+    void Offer(std::shared_ptr<const PublishedWeights> w) override {
+      std::lock_guard<std::mutex> lock(mu);
+      if (w->version > last) last = w->version;
+    }
+    void OfferDone() override { done = true; }
+    std::mutex mu;
+    int64_t last = -1;
+    std::atomic<bool> done{false};
+  };
+  std::atomic<bool> submitting{true};
+  std::vector<std::thread> threads;
+  for (int a = 0; a < kActors; ++a) {
+    threads.emplace_back([&, a] {
+      for (int i = 0; i < kChunks; ++i) {
+        const v1::TrajectoryChunk chunk = Chunk(o, leases[a], i, o.initial_version);
+        while (hub.Submit(chunk, 1, sink).code() == absl::StatusCode::kResourceExhausted) {
+          std::this_thread::yield();
+        }
+      }
+    });
+  }
+  std::vector<std::vector<int64_t>> sequences(kActors);
+  std::thread loop([&] {
+    int popped = 0;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (popped < kActors * kChunks && std::chrono::steady_clock::now() < deadline) {
+      QueuedChunk q;
+      if (!hub.Pop(&q, std::chrono::milliseconds(10))) continue;
+      ++popped;
+      sequences[q.chunk.actor_slot()].push_back(q.chunk.sequence());
+      v1::ChunkAck ack;
+      ack.set_sequence(q.chunk.sequence());
+      q.sink->Send(ack);
+    }
+  });
+  std::thread publisher([&] {
+    for (int64_t v = o.initial_version + 1; submitting; ++v) {
+      hub.Publish(v, "weights");
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+  });
+  std::thread watchers([&] {
+    while (submitting) {
+      CountingWatcher w;
+      hub.AddWatcher(&w);
+      std::this_thread::yield();
+      hub.RemoveWatcher(&w);
+    }
+  });
+  std::thread reader([&] {
+    while (submitting) {
+      (void)hub.counters();
+      (void)hub.queue_depth();
+      (void)hub.LiveLeaseEnvs();
+      (void)hub.version();
+    }
+  });
+  for (int a = 0; a < kActors; ++a) threads[a].join();
+  loop.join();
+  submitting = false;
+  publisher.join();
+  watchers.join();
+  reader.join();
+
+  EXPECT_EQ(sink->acks.load(), kActors * kChunks);
+  for (int a = 0; a < kActors; ++a) {
+    const int slot = leases[a].actor_slot();
+    ASSERT_EQ(sequences[slot].size(), static_cast<size_t>(kChunks)) << a;
+    for (int i = 0; i < kChunks; ++i) EXPECT_EQ(sequences[slot][i], i) << a;
+  }
+  const HubCounters c = hub.counters();
+  EXPECT_EQ(c.chunks_received - c.chunks_rejected, kActors * kChunks);
+  EXPECT_EQ(c.chunks_rejected, c.rejected_by_reason.count("queue_full") != 0
+                                   ? c.rejected_by_reason.at("queue_full")
+                                   : 0);
+  CountingWatcher late;
+  hub.AddWatcher(&late);
+  EXPECT_GT(late.last, o.initial_version);  // the newest version at once
+  hub.FinishTraining();
+  EXPECT_TRUE(late.done);
+  hub.RemoveWatcher(&late);
 }
 
 TEST(ChunkValidationTest, NamesTheBrokenField) {
