@@ -22,7 +22,7 @@ case "$mode" in
         # go through gRPC and protobuf are not run: Debian's libraries are not
         # built with TSan (docs/reliability.md, "Sanitizers").
         default_targets="hub_test"
-        default_tests=(-R "HubTest") ;;
+        default_tests=(-R "HubTest|ChunkValidationTest") ;;
   *) echo "usage: $0 asan|tsan [ctest arguments]" >&2; exit 2 ;;
 esac
 scripts/setup.sh >/dev/null  # packages and the serial OpenBLAS
