@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/files.h"
+#include "common/status_macros.h"
 
 namespace crowdrl {
 namespace {
@@ -29,6 +30,18 @@ absl::StatusOr<std::string> ReadPem(const std::string& path, const char* flag) {
         absl::StrCat("--", flag, ": ", path, " is not a PEM file (no -----BEGIN line)"));
   }
   return text;
+}
+
+// The three PEM files of `files` (empty where not given).
+struct Pems {
+  std::string cert, key, ca;
+};
+absl::StatusOr<Pems> ReadPems(const SecurityFiles& files) {
+  Pems out;
+  CROWDRL_ASSIGN_OR_RETURN(out.cert, ReadPem(files.cert, "tls_cert"));
+  CROWDRL_ASSIGN_OR_RETURN(out.key, ReadPem(files.key, "tls_key"));
+  CROWDRL_ASSIGN_OR_RETURN(out.ca, ReadPem(files.ca, "tls_ca"));
+  return out;
 }
 
 absl::StatusOr<std::string> ReadToken(const std::string& path) {
@@ -83,30 +96,23 @@ absl::StatusOr<ServerSecurity> LoadServerSecurity(const SecurityFiles& files) {
   if (!files.server_name.empty()) {
     return absl::InvalidArgumentError("--tls_server_name is an actor flag");
   }
-  absl::StatusOr<std::string> token = ReadToken(files.token);
-  if (!token.ok()) return token.status();
-  out.token = *std::move(token);
+  CROWDRL_ASSIGN_OR_RETURN(out.token, ReadToken(files.token));
   if (files.cert.empty()) {
     out.credentials = grpc::InsecureServerCredentials();
     return out;
   }
-  absl::StatusOr<std::string> cert = ReadPem(files.cert, "tls_cert");
-  if (!cert.ok()) return cert.status();
-  absl::StatusOr<std::string> key = ReadPem(files.key, "tls_key");
-  if (!key.ok()) return key.status();
-  absl::StatusOr<std::string> ca = ReadPem(files.ca, "tls_ca");
-  if (!ca.ok()) return ca.status();
+  CROWDRL_ASSIGN_OR_RETURN(const Pems pems, ReadPems(files));
   // Client certificates are requested and, when sent, verified against the
   // CA; a client that sends none is let through the handshake and refused
   // per call (UNAUTHENTICATED, counted) by CheckCall.
   grpc::SslServerCredentialsOptions options(
-      ca->empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
-                  : GRPC_SSL_REQUEST_CLIENT_CERTIFICATE_AND_VERIFY);
-  options.pem_root_certs = *ca;
-  options.pem_key_cert_pairs.push_back({*key, *cert});
+      pems.ca.empty() ? GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE
+                      : GRPC_SSL_REQUEST_CLIENT_CERTIFICATE_AND_VERIFY);
+  options.pem_root_certs = pems.ca;
+  options.pem_key_cert_pairs.push_back({pems.key, pems.cert});
   out.credentials = grpc::SslServerCredentials(options);
   out.tls = true;
-  out.require_client_certificate = !ca->empty();
+  out.require_client_certificate = !pems.ca.empty();
   return out;
 }
 
@@ -120,24 +126,17 @@ absl::StatusOr<ClientSecurity> LoadClientSecurity(const SecurityFiles& files) {
         "--tls_cert / --tls_server_name need TLS: pass --tls_ca, the CA of the learner's "
         "certificate");
   }
-  absl::StatusOr<std::string> token = ReadToken(files.token);
-  if (!token.ok()) return token.status();
-  out.token = *std::move(token);
+  CROWDRL_ASSIGN_OR_RETURN(out.token, ReadToken(files.token));
   out.server_name = files.server_name;
   if (files.ca.empty()) {
     out.credentials = grpc::InsecureChannelCredentials();
     return out;
   }
+  CROWDRL_ASSIGN_OR_RETURN(const Pems pems, ReadPems(files));
   grpc::SslCredentialsOptions options;
-  absl::StatusOr<std::string> ca = ReadPem(files.ca, "tls_ca");
-  if (!ca.ok()) return ca.status();
-  absl::StatusOr<std::string> cert = ReadPem(files.cert, "tls_cert");
-  if (!cert.ok()) return cert.status();
-  absl::StatusOr<std::string> key = ReadPem(files.key, "tls_key");
-  if (!key.ok()) return key.status();
-  options.pem_root_certs = *ca;
-  options.pem_cert_chain = *cert;
-  options.pem_private_key = *key;
+  options.pem_root_certs = pems.ca;
+  options.pem_cert_chain = pems.cert;
+  options.pem_private_key = pems.key;
   out.credentials = grpc::SslCredentials(options);
   out.tls = true;
   return out;

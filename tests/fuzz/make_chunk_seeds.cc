@@ -10,17 +10,13 @@
 
 #include "common/tensor_codec.h"
 #include "crowdrl/v1/learner.pb.h"
+#include "tests/tensor_fill.h"
 
 namespace {
 
 using crowdrl::v1::TrajectoryChunk;
 
-void Fill(std::vector<int64_t> shape, float value, crowdrl::v1::Tensor* out) {
-  int64_t n = 1;
-  for (int64_t s : shape) n *= s;
-  std::vector<float> data(static_cast<size_t>(n), value);
-  crowdrl::EncodeFloatTensor(data.data(), shape, out);
-}
+using crowdrl::testing::FillFloatTensor;
 
 TrajectoryChunk Good(int64_t sequence) {
   const int64_t t = 4, k = 2, d = 12, g = 3;
@@ -29,16 +25,16 @@ TrajectoryChunk Good(int64_t sequence) {
   c.set_lease_id(1);
   c.set_sequence(sequence);
   c.set_policy_version(2);
-  Fill({t, k, d}, 0.5f, c.mutable_observations());
-  Fill({t, k}, 0.0f, c.mutable_starts());
-  Fill({k, g}, 0.1f, c.mutable_initial_hidden());
-  Fill({t, k, 2}, -0.3f, c.mutable_actions());
-  Fill({t, k}, -1.2f, c.mutable_log_probs());
-  Fill({t, k}, 0.7f, c.mutable_values());
-  Fill({t, k}, 0.01f, c.mutable_rewards());
-  Fill({t, k}, 0.0f, c.mutable_dones());
-  Fill({k}, 0.2f, c.mutable_bootstrap_value());
-  Fill({k, d}, 0.5f, c.mutable_bootstrap_observation());
+  FillFloatTensor({t, k, d}, 0.5f, c.mutable_observations());
+  FillFloatTensor({t, k}, 0.0f, c.mutable_starts());
+  FillFloatTensor({k, g}, 0.1f, c.mutable_initial_hidden());
+  FillFloatTensor({t, k, 2}, -0.3f, c.mutable_actions());
+  FillFloatTensor({t, k}, -1.2f, c.mutable_log_probs());
+  FillFloatTensor({t, k}, 0.7f, c.mutable_values());
+  FillFloatTensor({t, k}, 0.01f, c.mutable_rewards());
+  FillFloatTensor({t, k}, 0.0f, c.mutable_dones());
+  FillFloatTensor({k}, 0.2f, c.mutable_bootstrap_value());
+  FillFloatTensor({k, d}, 0.5f, c.mutable_bootstrap_observation());
   c.mutable_reward_terms()->set_goal(10);
   c.mutable_reward_terms()->set_pot(0.3);
   auto* e = c.add_episodes();

@@ -16,6 +16,7 @@
 #include "common/tensor_codec.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
 #include "env/crowd_env.h"
+#include "tests/tensor_fill.h"
 #include "tests/test_util.h"
 
 namespace crowdrl::testing {
@@ -101,11 +102,8 @@ inline v1::TrajectoryChunk ZeroChunk(const v1::Lease& lease, int64_t sequence, i
   chunk.set_lease_id(lease.lease_id());
   chunk.set_sequence(sequence);
   chunk.set_policy_version(version);
-  auto zeros = [](std::vector<int64_t> shape, v1::Tensor* out) {
-    int64_t n = 1;
-    for (int64_t s : shape) n *= s;
-    const std::vector<float> data(n, 0.0f);
-    EncodeFloatTensor(data.data(), shape, out);
+  const auto zeros = [](const std::vector<int64_t>& shape, v1::Tensor* out) {
+    FillFloatTensor(shape, 0.0f, out);
   };
   zeros({t, k, d}, chunk.mutable_observations());
   zeros({t, k}, chunk.mutable_starts());

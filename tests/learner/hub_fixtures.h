@@ -11,6 +11,7 @@
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
 #include "learner/hub.h"
+#include "tests/tensor_fill.h"
 
 namespace crowdrl::learner {
 
@@ -38,12 +39,7 @@ inline v1::TrajectoryChunk Chunk(const HubOptions& o, const v1::Lease& lease, in
   c.set_lease_id(lease.lease_id());
   c.set_sequence(sequence);
   c.set_policy_version(version);
-  auto fill = [](std::vector<int64_t> shape, float value, v1::Tensor* out) {
-    int64_t n = 1;
-    for (int64_t s : shape) n *= s;
-    const std::vector<float> data(n, value);
-    EncodeFloatTensor(data.data(), shape, out);
-  };
+  const auto fill = testing::FillFloatTensor;
   fill({t, k, d}, 0.5f, c.mutable_observations());
   fill({t, k}, 1.0f, c.mutable_starts());
   fill({k, o.gru_hidden}, 0.0f, c.mutable_initial_hidden());
