@@ -240,7 +240,14 @@ TEST(FaultsTest, PausedLearnerIsWaitedOutAndActorsRejoin) {
         {"actor", "--learner=" + address, absl::StrCat("--out=", dir, "/actor-", i, ".json")},
         absl::StrCat(dir, "/actor-", i, ".log")));
   }
-  ASSERT_TRUE(WaitFor([&] { return ReadCurves(dir).size() >= 2; }, 120))
+  // Both actors in a session (one alone can drive sync training with
+  // send_more) and training under way.
+  auto registered = [&](int i) {
+    const std::string log = absl::StrCat(dir, "/actor-", i, ".log");
+    return fs::exists(log) && absl::StrContains(ReadFileOrDie(log), "registered:");
+  };
+  ASSERT_TRUE(WaitFor(
+      [&] { return registered(0) && registered(1) && ReadCurves(dir).size() >= 2; }, 120))
       << Tail(dir + "/learner.log");
   learner->Signal(SIGSTOP);
   // Both actors notice (no version within rpc_timeout_s, then Register times
