@@ -332,6 +332,7 @@ absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config, const std::
   options.run_dir = run_dir;
   options.listen = "127.0.0.1:0";
   options.resume = resume;
+  options.wait_for_actors = actors;
   options.torch_threads = absl::GetFlag(FLAGS_torch_threads);
   options.metrics_address = absl::GetFlag(FLAGS_metrics_address);
   auto printer = ProgressPrinter(prefix, progress_interval_s);

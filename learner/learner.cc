@@ -422,6 +422,20 @@ absl::Status Learner::WriteCheckpoint() {
 }
 
 absl::Status Learner::Run() {
+  if (options_.wait_for_actors > 0) {
+    const Clock::time_point wait_start = Clock::now();
+    while (hub_->counters().live_leases < options_.wait_for_actors && !StopRequested() &&
+           SecondsSince(wait_start) < options_.wait_for_actors_s) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    const int live = hub_->counters().live_leases;
+    if (live < options_.wait_for_actors && !StopRequested()) {
+      std::fprintf(stderr,
+                   "crowdrl learner: warning: %d of %d actors registered within %.0f s; "
+                   "training with those\n",
+                   live, options_.wait_for_actors, options_.wait_for_actors_s);
+    }
+  }
   start_ = Clock::now();
   start_env_steps_ = counters_.env_steps;
   const int64_t budget = config_.ppo().total_env_steps();

@@ -69,6 +69,12 @@ struct LearnerOptions {
   int64_t max_updates = 0;
   // After the run ends, how long to wait for actors to disconnect.
   double drain_s = 5.0;
+  // Before the first update, wait (up to wait_for_actors_s) until this many
+  // actors hold a lease, so that a local run with N actors does not start
+  // with whichever actor came up first (in sync mode one actor alone can fill
+  // the batch, and the run would depend on start-up timing). 0: no wait.
+  int wait_for_actors = 0;
+  double wait_for_actors_s = 120.0;
   // HOST:PORT of the Prometheus endpoint (port 0: any free one); empty: none.
   std::string metrics_address;
   // TLS / client certificates / shared token (common/security.h); null:
