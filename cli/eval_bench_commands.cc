@@ -22,6 +22,7 @@
 #include "env/evaluate.h"
 #include "env/robot_policy.h"
 #include "env/seeds.h"
+#include "experiments/results.h"
 #include "learner/checkpoint.h"
 #include "learner/local_trainer.h"
 #include "policy/learned_robot_policy.h"
@@ -48,7 +49,18 @@ std::string Cell(double v, const char* format) {
 }  // namespace
 
 absl::Status RunEval(const CommandContext& context) {
-  const std::string checkpoint = absl::GetFlag(FLAGS_checkpoint);
+  std::string checkpoint = absl::GetFlag(FLAGS_checkpoint);
+  std::string checkpoint_kind;
+  if (!checkpoint.empty()) {
+    CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
+                             experiments::ResolveCheckpoint(checkpoint));
+    checkpoint = resolved.path;
+    checkpoint_kind = resolved.which;
+    std::fprintf(stderr, "crowdrl eval: checkpoint %s (%s)\n", checkpoint.c_str(),
+                 checkpoint_kind == "best"     ? "best moving-average training return"
+                 : checkpoint_kind == "newest" ? "newest; the run kept no best.pt"
+                                               : "as given");
+  }
   std::vector<std::string> extra;
   if (!checkpoint.empty() && !absl::GetFlag(FLAGS_robot_policy).empty()) {
     return absl::InvalidArgumentError("--checkpoint and --robot_policy are exclusive");
@@ -66,6 +78,9 @@ absl::Status RunEval(const CommandContext& context) {
   }
   if (!absl::GetFlag(FLAGS_protocol).empty()) {
     extra.push_back(absl::StrCat("eval.protocol=", absl::GetFlag(FLAGS_protocol)));
+  }
+  if (absl::GetFlag(FLAGS_first_seed) >= 0) {
+    extra.push_back(absl::StrCat("eval.first_seed=", absl::GetFlag(FLAGS_first_seed)));
   }
   if (absl::GetFlag(FLAGS_threads) >= 0) {
     extra.push_back(absl::StrCat("eval.threads=", absl::GetFlag(FLAGS_threads)));
@@ -92,7 +107,7 @@ absl::Status RunEval(const CommandContext& context) {
   if (counts.empty()) counts.push_back(config.env().human_num());
   const v1::EvalConfig& ev = config.eval();
   CROWDRL_ASSIGN_OR_RETURN(const std::vector<uint32_t> seeds,
-                           env::EvaluationSeeds(ev.protocol(), ev.cases()));
+                           env::EvaluationSeeds(ev.protocol(), ev.cases(), FirstEvalSeed(ev)));
   CROWDRL_RETURN_IF_ERROR(env::MakeRobotPolicy(ev.robot_policy()).status());
   const int threads = ev.threads() > 0
                           ? ev.threads()
@@ -142,10 +157,10 @@ absl::Status RunEval(const CommandContext& context) {
 
   const double arena = config.env().arena_size();
   std::string table = absl::StrFormat(
-      "robot_policy=%s protocol=%s cases=%d reward=%s predictor=%s\n\n"
+      "robot_policy=%s protocol=%s cases=%d first_seed=%u reward=%s predictor=%s\n\n"
       "| humans | density (1/m^2) | SR | collision | timeout | NT (s) | PL (m) "
       "| ITR (%%) | SD (m) |\n|---|---|---|---|---|---|---|---|---|\n",
-      policy_name, ev.protocol(), ev.cases(), config.reward().kind(),
+      policy_name, ev.protocol(), ev.cases(), FirstEvalSeed(ev), config.reward().kind(),
       config.env().predictor());
   for (size_t i = 0; i < counts.size(); ++i) {
     const env::EvalMetrics& m = results[i];
@@ -165,6 +180,8 @@ absl::Status RunEval(const CommandContext& context) {
       .Field("robot_policy", policy_name)
       .Field("protocol", ev.protocol())
       .Field("cases", ev.cases())
+      .Key("first_seed").Int(FirstEvalSeed(ev))
+      .Field("checkpoint_kind", checkpoint_kind)
       .Field("reward_kind", config.reward().kind())
       .Field("predictor", config.env().predictor())
       .Field("threads", threads)

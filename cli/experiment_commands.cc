@@ -27,6 +27,7 @@
 #include "env/seeds.h"
 #include "experiments/render.h"
 #include "experiments/report.h"
+#include "experiments/results.h"
 #include "learner/checkpoint.h"
 #include "policy/learned_robot_policy.h"
 
@@ -43,8 +44,11 @@ struct Scene {
   std::string label;
 };
 
-absl::StatusOr<Scene> SceneFromCheckpoint(const std::string& checkpoint,
+absl::StatusOr<Scene> SceneFromCheckpoint(const std::string& checkpoint_or_dir,
                                           const std::vector<std::string>& overrides) {
+  CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
+                           experiments::ResolveCheckpoint(checkpoint_or_dir));
+  const std::string& checkpoint = resolved.path;
   CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded, learner::LoadCheckpoint(checkpoint));
   Scene scene;
   CROWDRL_ASSIGN_OR_RETURN(scene.config, OverrideRunConfig(loaded.config, overrides));

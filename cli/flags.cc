@@ -27,6 +27,9 @@ ABSL_FLAG(std::string, out, "",
           "always goes to standard output, --out adds JSON).");
 ABSL_FLAG(std::string, input, "", "Input CSV file.");
 ABSL_FLAG(int32_t, cases, 0, "Test episodes (eval.cases); 0: from the config.");
+ABSL_FLAG(int64_t, first_seed, -1,
+          "Seed of evaluation case 0 (eval.first_seed): 1425 = the test cases, 425 = "
+          "CrowdNav++'s validation cases (choose settings there); -1: from the config.");
 ABSL_FLAG(std::string, protocol, "",
           "Test-seed protocol (eval.protocol): crowdrl (1425 + k, distinct "
           "cases) | crowdnav (CrowdNav++'s: cases 0, 2, 4, ... twice each).");
@@ -37,8 +40,10 @@ ABSL_FLAG(std::string, predictor, "",
           "Empty: from the config.");
 ABSL_FLAG(double, seconds, 3.0, "Wall time per measurement (s).");
 ABSL_FLAG(std::string, checkpoint, "",
-          "Checkpoint file of a learned policy; its stored config is the base "
-          "that --set and the other flags override.");
+          "Checkpoint of a learned policy: a ckpt-*.pt / best.pt file, or a run "
+          "directory (or models/<row>), which means its checkpoints/best.pt, else its "
+          "newest checkpoint. Its stored config is the base that --set and the other "
+          "flags override.");
 ABSL_FLAG(bool, describe_policy, false,
           "Also print the network of policy.kind: sizes and parameter count.");
 ABSL_FLAG(std::vector<std::string>, policies, std::vector<std::string>({"lite", "crowdnav"}),
@@ -62,6 +67,9 @@ ABSL_FLAG(int32_t, envs, 0,
 ABSL_FLAG(int32_t, torch_threads, 0,
           "LibTorch intra-op threads of the learner; 0 = LibTorch's default.");
 ABSL_FLAG(bool, skip_eval, false, "Skip the evaluation of the final checkpoint.");
+ABSL_FLAG(bool, eval_untrained, false,
+          "Also evaluate the untrained policy (the run's initial weights, kept as "
+          "<run_dir>/untrained.pt) and print its success rate beside the trained one's.");
 ABSL_FLAG(std::vector<std::string>, modes, std::vector<std::string>({"sync", "async"}),
           "Comma list of distributed.mode values to benchmark.");
 ABSL_FLAG(int64_t, steps, 0,

@@ -88,10 +88,12 @@ absl::Status RunCell(GridRun& run, const GridCell& cell) {
     if (StopRequested()) return absl::CancelledError("stopped");
   }
   const double train_s = SecondsSince(start);
-  const std::string checkpoint = experiments::NewestCheckpoint(dir);
-  if (checkpoint.empty()) {
+  // The best checkpoint when the learner kept one (checkpoint.best_window).
+  absl::StatusOr<experiments::ResolvedCheckpoint> resolved = experiments::ResolveCheckpoint(dir);
+  if (!resolved.ok()) {
     return absl::InternalError(absl::StrCat("training left no checkpoint in ", dir));
   }
+  const std::string checkpoint = resolved->path;
   std::vector<std::string> eval = {exe, "eval", "--checkpoint=" + checkpoint,
                                    "--out=" + dir + "/eval.json"};
   if (!run.eval_humans.empty()) {
@@ -114,6 +116,7 @@ absl::Status RunCell(GridRun& run, const GridCell& cell) {
       .Field("train_wall_s", train_s)
       .Field("eval_wall_s", SecondsSince(eval_start))
       .Field("checkpoint", checkpoint)
+      .Field("checkpoint_kind", resolved->which)
       .Field("finished_utc", UtcNow("%Y-%m-%dT%H:%M:%SZ"))
       .EndObject();
   return WriteFileAtomically(dir + "/cell.json", json.str() + "\n");
@@ -201,11 +204,14 @@ absl::Status RunGrid(const CommandContext& context) {
     CROWDRL_ASSIGN_OR_RETURN(GridParam p, experiments::ParseGridParam(flag));
     params.push_back(std::move(p));
   }
-  // --cases becomes the cells' eval.cases: `crowdrl eval --checkpoint` reads
-  // it from the checkpoint's config.
+  // --cases and --first_seed become the cells' eval.cases / eval.first_seed:
+  // `crowdrl eval --checkpoint` reads them from the checkpoint's config.
   std::vector<std::string> extra;
   if (absl::GetFlag(FLAGS_cases) > 0) {
     extra.push_back(absl::StrCat("eval.cases=", absl::GetFlag(FLAGS_cases)));
+  }
+  if (absl::GetFlag(FLAGS_first_seed) >= 0) {
+    extra.push_back(absl::StrCat("eval.first_seed=", absl::GetFlag(FLAGS_first_seed)));
   }
   CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig base, LoadConfig(context, extra));
   const std::vector<std::string> eval_humans = absl::GetFlag(FLAGS_humans);

@@ -35,8 +35,8 @@ const std::vector<Command>& Commands() {
       {{"train"},
        "Train on this machine: one learner and --actors actor processes on "
        "loopback, then evaluate the final checkpoint.",
-       {"actors", "run_dir", "resume", "metrics_address", "torch_threads", "skip_eval", "cases",
-        "config"},
+       {"actors", "run_dir", "resume", "metrics_address", "torch_threads", "skip_eval",
+        "eval_untrained", "cases", "config"},
        RunTrain},
       {{"learner"},
        "Run the learner alone (gRPC server, PPO, checkpoints) for actors on "
@@ -67,7 +67,7 @@ const std::vector<Command>& Commands() {
        "Evaluate a scripted robot policy or a learned checkpoint on the test "
        "cases; prints the metrics table (SR, collision, timeout, NT, PL, ITR, "
        "SD).",
-       {"robot_policy", "checkpoint", "cases", "humans", "protocol", "threads",
+       {"robot_policy", "checkpoint", "cases", "first_seed", "humans", "protocol", "threads",
         "out", "config"},
        RunEval},
       {{"bench", "env"},
@@ -87,8 +87,8 @@ const std::vector<Command>& Commands() {
       {{"grid"},
        "Train and evaluate every cell of a parameter grid (--param x --seeds), "
        "each in its own run directory; resumable; aggregate tables and heatmaps.",
-       {"out", "seeds", "parallel", "cell", "actors", "cases", "humans", "torch_threads",
-        "config"},
+       {"out", "seeds", "parallel", "cell", "actors", "cases", "first_seed", "humans",
+        "torch_threads", "config"},
        RunGrid},
       {{"report"},
        "A Markdown or HTML report of run and grid directories: Table 1/2/3-shaped "

@@ -44,8 +44,10 @@
 #include "common/stopwatch.h"
 #include "common/utc_time.h"
 #include "common/status_macros.h"
+#include "experiments/results.h"
 #include "learner/checkpoint.h"
 #include "learner/learner.h"
+#include "policy/policy.h"
 
 extern char** environ;
 
@@ -392,6 +394,19 @@ absl::Status EvaluateCheckpoint(const std::string& checkpoint, const std::string
   return absl::OkStatus();
 }
 
+// "success rate on the N test cases: 0.004 untrained -> 0.61 trained (best checkpoint)".
+absl::Status PrintBeforeAfter(const std::string& run_dir) {
+  CROWDRL_ASSIGN_OR_RETURN(const experiments::EvalFile before,
+                           experiments::ReadEvalFile(run_dir + "/eval_untrained.json"));
+  CROWDRL_ASSIGN_OR_RETURN(const experiments::EvalFile after,
+                           experiments::ReadEvalFile(run_dir + "/eval.json"));
+  if (before.rows.empty() || after.rows.empty()) return absl::OkStatus();
+  std::printf("\nsuccess rate on %d test cases at %d humans: %.3f untrained -> %.3f trained\n",
+              after.cases, after.rows[0].humans, before.rows[0].m[experiments::kSr],
+              after.rows[0].m[experiments::kSr]);
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 absl::Status RunTrain(const CommandContext& context) {
@@ -407,6 +422,16 @@ absl::Status RunTrain(const CommandContext& context) {
   CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig config, RunConfigFor(context, run_dir, {}));
   CROWDRL_ASSIGN_OR_RETURN(const std::string split, SplitEnvs(config, actors));
   CROWDRL_ASSIGN_OR_RETURN(config, OverrideRunConfig(config, {split}));
+  const bool eval_untrained =
+      absl::GetFlag(FLAGS_eval_untrained) && !absl::GetFlag(FLAGS_skip_eval);
+  const std::string untrained = run_dir + "/untrained.pt";
+  if (eval_untrained && !std::filesystem::exists(untrained)) {
+    // The learner's initial weights (the same seeded initialisation).
+    CROWDRL_RETURN_IF_ERROR(MakeDirectories(run_dir));
+    CROWDRL_ASSIGN_OR_RETURN(policy::ActorCritic initial, policy::MakeNetwork(config));
+    CROWDRL_RETURN_IF_ERROR(learner::SaveCheckpoint(untrained, config, {}, initial, nullptr,
+                                                    nullptr));
+  }
   const Clock::time_point start = Clock::now();
   CROWDRL_ASSIGN_OR_RETURN(const LocalRunResult result,
                            RunLocal(config, run_dir, actors, absl::GetFlag(FLAGS_resume),
@@ -418,9 +443,16 @@ absl::Status RunTrain(const CommandContext& context) {
     return absl::OkStatus();
   }
   if (!absl::GetFlag(FLAGS_skip_eval) && !result.last_checkpoint.empty()) {
-    std::fprintf(stderr, "crowdrl train: evaluating %s on the test cases\n",
-                 result.last_checkpoint.c_str());
-    CROWDRL_RETURN_IF_ERROR(EvaluateCheckpoint(result.last_checkpoint, run_dir + "/eval.json"));
+    if (eval_untrained) {
+      std::fprintf(stderr, "crowdrl train: evaluating the untrained policy on the test cases\n");
+      CROWDRL_RETURN_IF_ERROR(EvaluateCheckpoint(untrained, run_dir + "/eval_untrained.json"));
+    }
+    // The run directory: its best checkpoint when the learner kept one.
+    std::fprintf(stderr, "crowdrl train: evaluating %s on the test cases\n", run_dir.c_str());
+    CROWDRL_RETURN_IF_ERROR(EvaluateCheckpoint(run_dir, run_dir + "/eval.json"));
+    if (eval_untrained) {
+      CROWDRL_RETURN_IF_ERROR(PrintBeforeAfter(run_dir));
+    }
   }
   std::fprintf(stderr,
                "crowdrl train: done in %s (training %s, %d actor restarts). Run directory %s: "

@@ -259,6 +259,14 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.OneOf("eval.protocol", ev.protocol(), {"crowdrl", "crowdnav"});
   v.InRange("eval.threads", ev.threads(), 0, 256);
   v.OneOf("eval.robot_policy", ev.robot_policy(), {"zero", "goal", "orca"});
+  if (ev.has_first_seed()) {
+    // Held-out cases stay below the training seeds.
+    v.Rule(static_cast<int64_t>(ev.first_seed()) + ev.cases() <= env::kTrainSeedBase,
+           "eval.first_seed",
+           absl::StrCat("<= ", env::kTrainSeedBase, " - eval.cases (training seeds start at ",
+                        env::kTrainSeedBase, ")"),
+           ev.first_seed());
+  }
 
   v.OneOf("policy.kind", c.policy().kind(), {"lite", "crowdnav", "dsrnn"});
   v.InRange("policy.init_log_std", c.policy().init_log_std(), -5, 2);
@@ -283,9 +291,11 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.Rule(p.max_ratio() > 1, "ppo.max_ratio", "> 1", p.max_ratio());
   v.Rule(p.total_env_steps() > 0, "ppo.total_env_steps", "> 0",
          static_cast<double>(p.total_env_steps()));
+  if (p.return_scaling()) v.Positive("ppo.return_scaling_clip", p.return_scaling_clip());
   v.InRange("checkpoint.keep_last", c.checkpoint().keep_last(), 1, 1000);
   v.NonNegative("checkpoint.every_updates", c.checkpoint().every_updates());
   v.NonNegative("checkpoint.every_seconds", c.checkpoint().every_seconds());
+  v.InRange("checkpoint.best_window", c.checkpoint().best_window(), 0, 100000);
   const v1::DistributedConfig& d = c.distributed();
   v.OneOf("distributed.mode", d.mode(), {"sync", "async"});
   v.InRange("distributed.max_policy_lag", d.max_policy_lag(), 0, 1000);
@@ -325,6 +335,10 @@ std::string ConfigToText(const v1::RunConfig& config) {
   printer.SetUseShortRepeatedPrimitives(true);
   printer.PrintToString(config, &out);
   return out;
+}
+
+uint32_t FirstEvalSeed(const v1::EvalConfig& config) {
+  return config.has_first_seed() ? config.first_seed() : env::kTestSeedBase;
 }
 
 env::EnvParams ToEnvParams(const v1::EnvConfig& c) {

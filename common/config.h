@@ -46,6 +46,9 @@ std::string ConfigToText(const v1::RunConfig& config);
 
 // Conversions to env/'s passive structs. Preconditions: the config passed
 // ValidateRunConfig.
+// Seed of evaluation case 0: eval.first_seed, or the test cases' 1425.
+uint32_t FirstEvalSeed(const v1::EvalConfig& config);
+
 env::EnvParams ToEnvParams(const v1::EnvConfig& config);
 env::RewardParams ToRewardParams(const v1::RewardConfig& config);
 

@@ -50,12 +50,18 @@ inline uint32_t ActorSeed(uint32_t run_seed, uint32_t stream, int env_index, int
   return static_cast<uint32_t>(kTrainSeedBase + offset % kSpan);
 }
 
-// The seeds of an evaluation of `cases` episodes:
-//   "crowdrl":  1425 + k for k = 0..cases-1 (distinct cases);
+// CrowdNav++'s validation case 0 (0 + 425): a held-out set for choosing
+// settings that never touches the test cases (eval.first_seed).
+inline constexpr uint32_t kValidationSeedBase = 425;
+
+// The seeds of an evaluation of `cases` episodes, from case 0's seed
+// `first_seed` (kTestSeedBase: the test cases):
+//   "crowdrl":  first_seed + k for k = 0..cases-1 (distinct cases);
 //   "crowdnav": CrowdNav++'s loop, which resets twice per episode: cases
 //               0, 2, 4, ... each run twice (500 episodes = 250 cases).
 absl::StatusOr<std::vector<uint32_t>> EvaluationSeeds(absl::string_view protocol,
-                                                      int cases);
+                                                      int cases,
+                                                      uint32_t first_seed = kTestSeedBase);
 
 }  // namespace crowdrl::env
 

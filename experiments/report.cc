@@ -204,7 +204,10 @@ absl::StatusOr<Run> ReadRun(const std::string& dir) {
   run.info.dir = dir;
   CROWDRL_ASSIGN_OR_RETURN(run.info.config, LoadRunConfig(dir + "/config.textproto", {}));
   run.info.method = MethodName(run.info.config);
-  run.info.checkpoint = NewestCheckpoint(dir);
+  // The checkpoint the run's own eval used: best.pt when kept, else newest.
+  if (absl::StatusOr<ResolvedCheckpoint> c = ResolveCheckpoint(dir); c.ok()) {
+    run.info.checkpoint = c->path;
+  }
   if (fs::exists(dir + "/eval.json")) {
     CROWDRL_ASSIGN_OR_RETURN(run.eval, ReadEvalFile(dir + "/eval.json"));
   }

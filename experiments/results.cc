@@ -198,4 +198,18 @@ std::string NewestCheckpoint(const std::string& run_dir) {
   return newest;
 }
 
+absl::StatusOr<ResolvedCheckpoint> ResolveCheckpoint(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(path, ec)) return ResolvedCheckpoint{path, "file"};
+  if (!std::filesystem::is_directory(path, ec)) {
+    return absl::NotFoundError(absl::StrCat("checkpoint ", path, " does not exist"));
+  }
+  const std::string best = path + "/checkpoints/best.pt";
+  if (std::filesystem::is_regular_file(best, ec)) return ResolvedCheckpoint{best, "best"};
+  const std::string newest = NewestCheckpoint(path);
+  if (!newest.empty()) return ResolvedCheckpoint{newest, "newest"};
+  return absl::NotFoundError(absl::StrCat(
+      path, " is a directory without checkpoints/best.pt or checkpoints/ckpt-*.pt"));
+}
+
 }  // namespace crowdrl::experiments

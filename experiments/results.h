@@ -87,6 +87,17 @@ absl::StatusOr<Curves> ReadCurves(const std::string& path);
 // digit updates>.pt, the learner's naming), "" when there is none.
 std::string NewestCheckpoint(const std::string& run_dir);
 
+// The checkpoint to evaluate for `path`: a file is itself ("file"); a
+// directory (a run directory, a grid cell, a shipped model under models/) is
+// its checkpoints/best.pt when the learner kept one ("best", the highest
+// moving-average training return: checkpoint.best_window), else its newest
+// checkpoint ("newest"). NOT_FOUND naming the path when there is neither.
+struct ResolvedCheckpoint {
+  std::string path;
+  std::string which;  // "file" | "best" | "newest"
+};
+absl::StatusOr<ResolvedCheckpoint> ResolveCheckpoint(const std::string& path);
+
 }  // namespace crowdrl::experiments
 
 #endif  // CROWDRL_EXPERIMENTS_RESULTS_H_

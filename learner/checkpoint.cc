@@ -3,6 +3,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -29,7 +30,8 @@ std::string CheckpointPath(const std::string& dir, int64_t updates) {
 
 absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config,
                             const TrainingCounters& counters, policy::ActorCritic& net,
-                            torch::optim::Optimizer* optimizer, at::Generator* generator) {
+                            torch::optim::Optimizer* optimizer, at::Generator* generator,
+                            const RunningMeanStd* return_stats) {
   // Serialized in memory, then written by us: LibTorch's file writer throws
   // from its destructor when the disk is full (std::terminate), and cannot
   // say which file failed.
@@ -42,6 +44,11 @@ absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config
                                              counters.policy_version},
                                             torch::kInt64));
     if (generator != nullptr) archive.write("generator", generator->get_state());
+    if (return_stats != nullptr) {
+      archive.write("return_stats",
+                    torch::tensor({return_stats->count, return_stats->mean, return_stats->var},
+                                  torch::kFloat64));
+    }
     policy::WriteWeights(archive, net);
     if (optimizer != nullptr) {
       torch::serialize::OutputArchive opt;
@@ -114,6 +121,21 @@ absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
     if (generator != nullptr) {
       torch::Tensor state;
       if (archive.try_read("generator", state)) generator->set_state(state);
+    }
+    torch::Tensor stats;
+    if (archive.try_read("return_stats", stats)) {
+      if (stats.numel() != 3 || stats.scalar_type() != torch::kFloat64) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("checkpoint ", path, ": bad return_stats"));
+      }
+      const RunningMeanStd restored{stats[1].item<double>(), stats[2].item<double>(),
+                                    stats[0].item<double>()};
+      if (!std::isfinite(restored.mean) || !(restored.var >= 0) ||
+          !std::isfinite(restored.var) || !(restored.count > 0)) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("checkpoint ", path, ": return_stats out of range"));
+      }
+      out.return_stats = restored;
     }
   } catch (const c10::Error& e) {
     return absl::DataLossError(absl::StrCat("checkpoint ", path,

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "crowdrl/v1/config.pb.h"
+#include "learner/return_scaler.h"
 #include "policy/networks.h"
 
 namespace crowdrl::learner {
@@ -30,15 +32,18 @@ struct CheckpointContents {
   v1::RunConfig config;
   TrainingCounters counters;
   policy::ActorCritic net{nullptr};
+  // ppo.return_scaling's statistics, when the run scales returns.
+  std::optional<RunningMeanStd> return_stats;
 };
 
 // "<dir>/ckpt-<updates, 9 digits>.pt".
 std::string CheckpointPath(const std::string& dir, int64_t updates);
 
-// optimizer and generator may be null.
+// optimizer, generator and return_stats may be null.
 absl::Status SaveCheckpoint(const std::string& path, const v1::RunConfig& config,
                             const TrainingCounters& counters, policy::ActorCritic& net,
-                            torch::optim::Optimizer* optimizer, at::Generator* generator);
+                            torch::optim::Optimizer* optimizer, at::Generator* generator,
+                            const RunningMeanStd* return_stats = nullptr);
 
 // Rebuilds the network from the stored config and loads its weights. With a
 // non-null `expected` network, every parameter must match its shape (a

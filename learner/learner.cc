@@ -17,6 +17,8 @@
 #include "common/stopwatch.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
+#include "google/protobuf/struct.pb.h"
+#include "google/protobuf/util/json_util.h"
 #include "policy/chunk_codec.h"
 #include "policy/policy.h"
 #include "policy/weights.h"
@@ -93,6 +95,26 @@ std::string Num(double v) {
   return std::isfinite(v) ? absl::StrFormat("%.9g", v) : std::string();
 }
 
+std::string BestPath(const std::string& run_dir) { return CheckpointDir(run_dir) + "/best.pt"; }
+std::string BestInfoPath(const std::string& run_dir) {
+  return CheckpointDir(run_dir) + "/best.json";
+}
+
+// The mean return and update recorded in best.json (NOT_FOUND: none yet).
+absl::StatusOr<std::pair<double, int64_t>> ReadBestInfo(const std::string& path) {
+  absl::StatusOr<std::string> text = ReadFileToString(path);
+  if (!text.ok()) return text.status();
+  google::protobuf::Struct info;
+  const auto& fields = info.fields();
+  if (!google::protobuf::util::JsonStringToMessage(*text, &info).ok() ||
+      !fields.contains("mean_return") || !fields.contains("update") ||
+      !std::isfinite(fields.at("mean_return").number_value())) {
+    return absl::DataLossError(absl::StrCat(path, ": no finite mean_return and update"));
+  }
+  return std::make_pair(fields.at("mean_return").number_value(),
+                        static_cast<int64_t>(fields.at("update").number_value()));
+}
+
 }  // namespace
 
 std::optional<std::string> LatestCheckpoint(const std::string& run_dir) {
@@ -102,7 +124,10 @@ std::optional<std::string> LatestCheckpoint(const std::string& run_dir) {
 }
 
 Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::ActorCritic net)
-    : config_(config), options_(std::move(options)), ppo_(net, config.ppo(), config.seed()) {}
+    : config_(config),
+      options_(std::move(options)),
+      ppo_(net, config.ppo(), config.seed()),
+      best_(config.checkpoint().best_window()) {}
 
 Learner::~Learner() {
   if (server_ != nullptr) server_->Shutdown(0.0);
@@ -151,11 +176,27 @@ absl::Status Learner::Prepare() {
                  static_cast<long long>(counters_.env_steps),
                  static_cast<long long>(counters_.policy_version));
     version = counters_.policy_version;
+    // The best so far stays the bar to beat after a resume.
+    absl::StatusOr<std::pair<double, int64_t>> best = ReadBestInfo(BestInfoPath(dir));
+    if (best.ok() && std::filesystem::exists(BestPath(dir))) {
+      best_.RestoreBest(best->first);
+      best_update_ = best->second;
+      std::fprintf(stderr, "crowdrl learner: best checkpoint so far: update %lld, mean return %.3f\n",
+                   static_cast<long long>(best_update_), best->first);
+    } else if (!absl::IsNotFound(best.status())) {
+      std::fprintf(stderr, "crowdrl learner: warning: %s; the best checkpoint starts afresh\n",
+                   std::string(best.status().message()).c_str());
+    }
   } else {
     if (options_.resume) {
       std::fprintf(stderr, "crowdrl learner: no checkpoint in %s; starting a new run\n",
                    CheckpointDir(dir).c_str());
     }
+    // A best.pt left by a run that died before its first checkpoint belongs
+    // to a run that no longer exists.
+    std::error_code ec;
+    std::filesystem::remove(BestPath(dir), ec);
+    std::filesystem::remove(BestInfoPath(dir), ec);
     CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(CurvesPath(dir), absl::StrCat(kCurvesHeader, "\n")));
   }
   // A version this run dir has seen before gets a new number, so chunks made
@@ -206,6 +247,10 @@ absl::StatusOr<std::string> Learner::RestoreNewestUsable() {
             const CheckpointContents contents,
             LoadCheckpoint(path, &ppo_.net(), &ppo_.optimizer(), &ppo_.generator()));
         counters_ = contents.counters;
+        if (ReturnScaler* scaler = ppo_.return_scaler(); scaler != nullptr) {
+          // A run that turned return scaling on at resume starts the statistics afresh.
+          scaler->set_stats(contents.return_stats.value_or(RunningMeanStd{}));
+        }
         return absl::OkStatus();
       },
       &failed);
@@ -272,6 +317,7 @@ void Learner::Process(QueuedChunk q) {
   part.slot = c.actor_slot();
   part.lag = lag;
   part.batch = policy::DecodeChunk(c);
+  ppo_.ScaleRewards(&part.batch, c.lease_id());
   part.episodes.assign(c.episodes().begin(), c.episodes().end());
   parts_.push_back(std::move(part));
   batch_envs_ += envs;
@@ -321,8 +367,10 @@ absl::Status Learner::Update() {
   for (const v1::EpisodeOutcome& e : episodes) {
     recent_.push_back(e);
     if (recent_.size() > kRecentEpisodes) recent_.pop_front();
+    best_.Add(e.episode_return());
   }
   Publish();
+  CROWDRL_RETURN_IF_ERROR(MaybeWriteBest());
   CROWDRL_RETURN_IF_ERROR(WriteState());
   CROWDRL_RETURN_IF_ERROR(AppendCurve(stats, episodes, lag_sum / std::max(1, chunks), chunks));
   const int every = config_.checkpoint().every_updates();
@@ -410,11 +458,30 @@ absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::Episo
   return absl::OkStatus();
 }
 
+absl::Status Learner::MaybeWriteBest() {
+  if (!best_.TakeImprovement()) return absl::OkStatus();
+  // Weights only (what eval and render need); best.json after best.pt, both
+  // atomic, so a reader sees a complete pair or the previous one.
+  CROWDRL_RETURN_IF_ERROR(SaveCheckpoint(BestPath(options_.run_dir), config_, counters_,
+                                         ppo_.net(), nullptr, nullptr));
+  best_update_ = counters_.updates;
+  JsonWriter json;
+  json.BeginObject()
+      .Key("update").Int(counters_.updates)
+      .Key("env_steps").Int(counters_.env_steps)
+      .Field("mean_return", best_.best())
+      .Field("window", best_.window())
+      .EndObject();
+  return WriteFileAtomically(BestInfoPath(options_.run_dir), json.str() + "\n");
+}
+
 absl::Status Learner::WriteCheckpoint() {
   const std::string dir = CheckpointDir(options_.run_dir);
   const std::string path = CheckpointPath(dir, counters_.updates);
+  const ReturnScaler* scaler = ppo_.return_scaler();
   CROWDRL_RETURN_IF_ERROR(SaveCheckpoint(path, config_, counters_, ppo_.net(),
-                                         &ppo_.optimizer(), &ppo_.generator()));
+                                         &ppo_.optimizer(), &ppo_.generator(),
+                                         scaler != nullptr ? &scaler->stats() : nullptr));
   CROWDRL_RETURN_IF_ERROR(PruneCheckpoints(dir, config_.checkpoint().keep_last()));
   last_checkpoint_ = path;
   last_checkpoint_time_ = Clock::now();
@@ -528,6 +595,8 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
       .Key("chunks_unused_at_stop").Int(static_cast<long long>(parts_.size()))
       .Key("leases_granted").Int(hub.leases_granted)
       .Field("last_checkpoint", last_checkpoint_)
+      .Key("best_checkpoint_update").Int(best_update_)
+      .Field("best_mean_return", best_update_ >= 0 ? best_.best() : std::nan(""))
       .Key("dropped").BeginObject();
   for (const auto& [reason, count] : dropped_) json.Key(reason).Int(count);
   json.EndObject().Key("rejected").BeginObject();

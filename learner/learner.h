@@ -7,6 +7,9 @@
 //   config.textproto      the effective run config
 //   curves.csv            one row per update (docs/distributed.md lists the columns)
 //   checkpoints/ckpt-*.pt periodic, on SIGTERM / SIGINT and at the end
+//   checkpoints/best.pt   the weights with the best moving-average training
+//                         return (checkpoint.best_window), no optimizer state;
+//   checkpoints/best.json its update, env steps, mean return and window
 //   learner_state.txt     highest policy version and seed streams ever used,
 //                         so a restarted learner never reuses either
 //   summary.json          counters at exit
@@ -31,6 +34,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "crowdrl/v1/config.pb.h"
+#include "learner/best_tracker.h"
 #include "learner/checkpoint.h"
 #include "common/file_lock.h"
 #include "common/metrics.h"
@@ -119,6 +123,8 @@ class Learner {
   void Drop(const QueuedChunk& q, const std::string& reason);
   absl::Status Update();
   absl::Status WriteCheckpoint();
+  // checkpoints/best.pt and best.json when the moving-average return improved.
+  absl::Status MaybeWriteBest();
   absl::Status WriteState();
   absl::Status AppendCurve(const PpoStats& stats, const std::vector<v1::EpisodeOutcome>& episodes,
                            double mean_lag, int chunks);
@@ -157,6 +163,8 @@ class Learner {
   std::set<uint64_t> delivered_;  // sync: leases with a chunk in the batch
 
   std::deque<v1::EpisodeOutcome> recent_;  // last 100 episodes
+  BestTracker best_;                        // checkpoint.best_window
+  int64_t best_update_ = -1;                // update of checkpoints/best.pt
   int64_t chunks_used_ = 0;
   std::map<std::string, int64_t> dropped_;
   PpoStats last_stats_;

@@ -41,7 +41,8 @@ std::vector<env::EpisodeSummary> LocalTrainer::TakeFinished() {
 
 PpoStats LocalTrainer::Iterate() {
   ppo_.SetLearningRate(ppo_.LearningRate(counters_.env_steps));
-  const RolloutBatch batch = Collect();
+  RolloutBatch batch = Collect();
+  ppo_.ScaleRewards(&batch, /*stream=*/0);
   const PpoStats stats = ppo_.Update(batch);
   counters_.updates += 1;
   counters_.env_steps += batch.steps() * batch.envs();

@@ -62,6 +62,17 @@ PpoLearner::PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uin
       generator_(at::make_generator<at::CPUGeneratorImpl>(seed)) {
   optimizer_ = std::make_unique<torch::optim::Adam>(
       net_->parameters(), torch::optim::AdamOptions(config_.lr()).eps(config_.adam_eps()));
+  if (config_.return_scaling()) {
+    scaler_.emplace(config_.gamma(), config_.return_scaling_clip());
+  }
+}
+
+void PpoLearner::ScaleRewards(RolloutBatch* batch, uint64_t stream) {
+  if (!scaler_.has_value()) return;
+  batch->rewards = batch->rewards.to(torch::kFloat32).contiguous();
+  const torch::Tensor dones = batch->dones.to(torch::kFloat32).contiguous();
+  scaler_->Scale(batch->rewards.data_ptr<float>(), dones.data_ptr<float>(), batch->steps(),
+                 batch->envs(), stream);
 }
 
 double PpoLearner::LearningRate(int64_t env_steps) const {

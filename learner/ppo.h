@@ -10,10 +10,12 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 
 #include <torch/torch.h>
 
 #include "crowdrl/v1/config.pb.h"
+#include "learner/return_scaler.h"
 #include "policy/networks.h"
 #include "policy/rollout.h"
 
@@ -73,6 +75,14 @@ class PpoLearner {
   double LearningRate(int64_t env_steps) const;
   void SetLearningRate(double lr);
 
+  // ppo.return_scaling: divides batch->rewards in place by the running
+  // standard deviation of the discounted return (learner/return_scaler.h);
+  // a no-op when off. Call once per chunk, in the order its env stream
+  // produced them, before the chunk joins a batch.
+  void ScaleRewards(RolloutBatch* batch, uint64_t stream);
+  // Null when return scaling is off.
+  ReturnScaler* return_scaler() { return scaler_.has_value() ? &*scaler_ : nullptr; }
+
   policy::ActorCritic& net() { return net_; }
   torch::optim::Adam& optimizer() { return *optimizer_; }
   at::Generator& generator() { return generator_; }
@@ -82,6 +92,7 @@ class PpoLearner {
   v1::PpoConfig config_;
   std::unique_ptr<torch::optim::Adam> optimizer_;
   at::Generator generator_;
+  std::optional<ReturnScaler> scaler_;
 };
 
 }  // namespace crowdrl::learner

@@ -112,6 +112,16 @@ ActorCriticImpl::ActorCriticImpl(const NetworkDims& d) : dims_(d) {
   robot_node_ = register_module("robot_node", nn::Linear(d.robot_embed, d.node_embed));
   attn_node_ = register_module("attn_node", nn::Linear(d.human_feature, d.node_embed));
   gru_ = register_module("gru", nn::GRUCell(2 * d.node_embed, d.gru_hidden));
+  {
+    // CrowdNav++'s RNNBase: orthogonal weights (each [3G, in] matrix as a
+    // whole, gain 1) and zero biases, where LibTorch's default is uniform
+    // in +-1/sqrt(G).
+    torch::NoGradGuard no_grad;
+    nn::init::orthogonal_(gru_->weight_ih);
+    nn::init::orthogonal_(gru_->weight_hh);
+    nn::init::zeros_(gru_->bias_ih);
+    nn::init::zeros_(gru_->bias_hh);
+  }
   gru_out_ = register_module("gru_out", nn::Linear(d.gru_hidden, d.output));
   actor_ = register_module(
       "actor", nn::Sequential(OrthoLinear(d.output, d.output, root2), nn::Tanh(),

@@ -41,6 +41,9 @@ crowdrl_test(configs_conformance_test unit
 crowdrl_test(hub_test unit
   SOURCES learner/hub_test.cc
   LIBS crowdrl_learner_service crowdrl_env crowdrl_common)
+crowdrl_test(learner_stats_test unit
+  SOURCES learner/return_scaler_test.cc
+  LIBS crowdrl_learner_service)
 crowdrl_test(server_test unit
   SOURCES learner/server_test.cc
   LIBS crowdrl_learner_service crowdrl_env crowdrl_common crowdrl_proto absl::strings)
@@ -63,6 +66,10 @@ crowdrl_test(distributed_test integration
   SOURCES integration/distributed_test.cc
   LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(distributed_test crowdrl)
+crowdrl_test(training_options_test integration
+  SOURCES integration/training_options_test.cc
+  LIBS absl::strings)
+add_dependencies(training_options_test crowdrl)
 crowdrl_test(equivalence_test integration
   SOURCES integration/equivalence_test.cc
   LIBS crowdrl_learner crowdrl_common absl::strings)

@@ -78,6 +78,35 @@ TEST(ConfigTest, RejectsBadValuesNamingFieldRuleAndValue) {
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST(ConfigTest, EvalFirstSeedDrawsHeldOutCasesBelowTheTrainingSeeds) {
+  const auto unset = LoadRunConfig("", {});
+  ASSERT_TRUE(unset.ok());
+  EXPECT_FALSE(unset->eval().has_first_seed());
+  EXPECT_EQ(FirstEvalSeed(unset->eval()), 1425u);  // the test cases
+  const auto validation = LoadRunConfig("", {"eval.first_seed=425"});
+  ASSERT_TRUE(validation.ok()) << validation.status();
+  EXPECT_EQ(FirstEvalSeed(validation->eval()), 425u);
+  // 1925 + 500 = 2425 is the first training seed: the last allowed set.
+  EXPECT_TRUE(LoadRunConfig("", {"eval.first_seed=1925"}).ok());
+  EXPECT_EQ(LoadRunConfig("", {"eval.first_seed=1926"}).status().message(),
+            "eval.first_seed must be <= 2425 - eval.cases (training seeds start at 2425), "
+            "got 1926");
+}
+
+TEST(ConfigTest, ReturnScalingAndBestWindowAreValidated) {
+  const auto config = LoadRunConfig("", {});
+  ASSERT_TRUE(config.ok());
+  EXPECT_FALSE(config->ppo().return_scaling());  // the paper's reward scale
+  EXPECT_DOUBLE_EQ(config->ppo().return_scaling_clip(), 10.0);
+  EXPECT_EQ(config->checkpoint().best_window(), 100);
+  EXPECT_EQ(LoadRunConfig("", {"ppo.return_scaling=true", "ppo.return_scaling_clip=0"})
+                .status()
+                .message(),
+            "ppo.return_scaling_clip must be > 0, got 0");
+  EXPECT_EQ(LoadRunConfig("", {"checkpoint.best_window=-1"}).status().message(),
+            "checkpoint.best_window must be in [0, 100000], got -1");
+}
+
 TEST(ConfigTest, FileErrorsNameTheFileLineAndValidFields) {
   const std::string dir = testing::MakeTempDir("config");
   const std::string path = dir + "/bad.textproto";

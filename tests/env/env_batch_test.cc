@@ -88,5 +88,18 @@ TEST(SeedsTest, EvaluationProtocols) {
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST(SeedsTest, ValidationCasesStartAtTheirOwnSeed) {
+  const auto ours = EvaluationSeeds("crowdrl", 3, kValidationSeedBase);
+  ASSERT_TRUE(ours.ok());
+  EXPECT_EQ(*ours, (std::vector<uint32_t>{425, 426, 427}));
+  const auto crowdnav = EvaluationSeeds("crowdnav", 4, kValidationSeedBase);
+  ASSERT_TRUE(crowdnav.ok());
+  EXPECT_EQ(*crowdnav, (std::vector<uint32_t>{425, 425, 427, 427}));
+  // 1000 validation cases end just below the first test case.
+  const auto all = EvaluationSeeds("crowdrl", kMaxTestCases, kValidationSeedBase);
+  ASSERT_TRUE(all.ok());
+  EXPECT_LT(all->back(), kTestSeedBase);
+}
+
 }  // namespace
 }  // namespace crowdrl::env

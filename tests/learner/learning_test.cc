@@ -37,7 +37,8 @@ TEST(LearningTest, LitePolicyLearnsToReachTheGoalPastAHuman) {
   ASSERT_TRUE(config.ok()) << config.status();
   auto trainer = LocalTrainer::Create(*config);
   ASSERT_TRUE(trainer.ok()) << trainer.status();
-  const auto seeds = env::EvaluationSeeds("crowdrl", 100);
+  // Validation cases (425 + k): a check, but never one made on the test cases.
+  const auto seeds = env::EvaluationSeeds("crowdrl", 100, env::kValidationSeedBase);
   ASSERT_TRUE(seeds.ok());
 
   const double initial = SuccessRate(**trainer, *seeds);

@@ -1,0 +1,98 @@
+// Best-checkpoint selection, the lr schedule and return scaling through real
+// `crowdrl train` / `crowdrl eval` processes on loopback.
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "gtest/gtest.h"
+#include "tests/integration/run_files.h"
+#include "tests/test_util.h"
+
+namespace crowdrl::testing {
+namespace {
+
+// 5 humans, 2 epochs, one actor with all 16 envs: 480 env steps per update.
+std::vector<std::string> TrainArgs(const std::string& dir, int64_t budget) {
+  return {"train", "--actors=1", "--skip_eval", "--run_dir=" + dir,
+          "--set", "env.human_num=5", "--set", "ppo.epochs=2",
+          "--set", absl::StrCat("ppo.total_env_steps=", budget),
+          "--set", "checkpoint.best_window=5", "--set", "checkpoint.every_updates=4",
+          "--set", "ppo.lr=0.001", "--set", "ppo.linear_lr_decay=true",
+          "--set", "ppo.return_scaling=true"};
+}
+
+TEST(TrainingOptionsTest, BestCheckpointKeptAcrossResumeAndEvalTakesIt) {
+  const std::string dir = MakeTempDir("best_checkpoint");
+  // A best.pt from a run that died before its first checkpoint is not kept.
+  std::filesystem::create_directories(dir + "/checkpoints");
+  std::ofstream(dir + "/checkpoints/best.pt") << "stale";
+
+  const CommandResult first = RunCrowdrl(TrainArgs(dir, 4800), 240);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  ASSERT_TRUE(std::filesystem::exists(dir + "/checkpoints/best.json"));
+  const auto best1 = ReadJson(dir + "/checkpoints/best.json");
+  const double update1 = Num(best1, "update");
+  const double mean1 = Num(best1, "mean_return");
+  EXPECT_GE(update1, 1);
+  EXPECT_LE(update1, 10);
+  EXPECT_EQ(Num(best1, "window"), 5);
+  EXPECT_EQ(Num(best1, "env_steps"), 480 * update1);
+  EXPECT_EQ(Num(ReadJson(dir + "/summary.json"), "best_checkpoint_update"), update1);
+  const std::string best_bytes = ReadFileOrDie(dir + "/checkpoints/best.pt");
+  EXPECT_NE(best_bytes, "stale");
+
+  // Linear decay: update k starts after 480 (k - 1) env steps of 4800.
+  const auto curves = ReadCurves(dir);
+  ASSERT_EQ(curves.size(), 10u);
+  for (size_t k = 1; k <= curves.size(); ++k) {
+    EXPECT_NEAR(curves[k - 1].at("lr"), 0.001 * (1.0 - 480.0 * (k - 1) / 4800.0), 1e-12) << k;
+  }
+
+  // Resume to twice the budget: the best so far is the bar to beat.
+  std::vector<std::string> resume = TrainArgs(dir, 9600);
+  resume.push_back("--resume");
+  const CommandResult second = RunCrowdrl(resume, 240);
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  EXPECT_TRUE(absl::StrContains(
+      second.err, absl::StrCat("best checkpoint so far: update ", static_cast<int>(update1))))
+      << second.err;
+  const auto best2 = ReadJson(dir + "/checkpoints/best.json");
+  EXPECT_GE(Num(best2, "mean_return"), mean1);
+  if (Num(best2, "update") == update1) {
+    EXPECT_EQ(ReadFileOrDie(dir + "/checkpoints/best.pt"), best_bytes);
+  } else {
+    EXPECT_GT(Num(best2, "update"), 10);
+    EXPECT_GT(Num(best2, "mean_return"), mean1);
+  }
+
+  // eval --checkpoint=RUN_DIR takes the best and says so.
+  const std::string out = dir + "/eval.json";
+  const CommandResult eval = RunCrowdrl(
+      {"eval", "--checkpoint=" + dir, "--cases=4", "--humans=5", "--out=" + out}, 120);
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  EXPECT_TRUE(absl::StrContains(eval.err, "best.pt (best moving-average training return)"))
+      << eval.err;
+  EXPECT_EQ(Field(ReadJson(out), "checkpoint_kind").string_value(), "best");
+  // On the validation cases, by flag.
+  const CommandResult validation =
+      RunCrowdrl({"eval", "--checkpoint=" + dir + "/checkpoints/best.pt", "--cases=2",
+                  "--humans=5", "--first_seed=425"},
+                 120);
+  ASSERT_EQ(validation.exit_code, 0) << validation.err;
+  EXPECT_TRUE(absl::StrContains(validation.out, "first_seed=425")) << validation.out;
+  EXPECT_TRUE(absl::StrContains(validation.err, "(as given)")) << validation.err;
+}
+
+TEST(TrainingOptionsTest, EvalOfADirectoryWithoutCheckpointsSaysSo) {
+  const std::string dir = MakeTempDir("no_checkpoints");
+  const CommandResult r = RunCrowdrl({"eval", "--checkpoint=" + dir, "--cases=1"}, 60);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_TRUE(absl::StrContains(r.err, "without checkpoints/best.pt or checkpoints/ckpt-*.pt"))
+      << r.err;
+}
+
+}  // namespace
+}  // namespace crowdrl::testing
