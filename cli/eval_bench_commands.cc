@@ -10,6 +10,7 @@
 
 #include "absl/flags/flag.h"
 #include "absl/status/status.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "cli/commands.h"
@@ -25,6 +26,7 @@
 #include "experiments/results.h"
 #include "learner/checkpoint.h"
 #include "learner/local_trainer.h"
+#include "learner/op_profile.h"
 #include "policy/learned_robot_policy.h"
 #include "policy/policy.h"
 
@@ -254,6 +256,56 @@ absl::Status RunBenchEnv(const CommandContext& context) {
 }  // namespace crowdrl::cli
 
 namespace crowdrl::cli {
+namespace {
+
+// One profiled update: the ppo.* / net.* scopes (inclusive time), then the
+// ops by self time with their share, and the FLOP rate of the matrix products
+// beside a plain GEMM on this core.
+void PrintProfile(const std::string& kind, const learner::OpProfile& p) {
+  double flops = 0.0, flop_us = 0.0, self_total = 0.0;
+  for (const learner::OpTime& op : p.ops) {
+    if (!absl::StartsWith(op.name, "ppo.") && !absl::StartsWith(op.name, "net.")) {
+      self_total += op.self_us;
+    }
+    if (op.flops > 0) {
+      flops += op.flops;
+      flop_us += op.self_us;
+    }
+  }
+  std::printf("\n### `%s`: one update under the profiler (%.1f ms wall with profiling, "
+              "%lld ops)\n\n| scope | calls | ms (inclusive) | share of wall |\n|---|---|---|---|\n",
+              kind.c_str(), p.wall_us / 1e3, static_cast<long long>(p.events));
+  for (const learner::OpTime& op : p.ops) {
+    if (absl::StartsWith(op.name, "ppo.") || absl::StartsWith(op.name, "net.")) {
+      std::printf("| %s | %lld | %.1f | %.0f%% |\n", op.name.c_str(),
+                  static_cast<long long>(op.calls), op.total_us / 1e3,
+                  100.0 * op.total_us / p.wall_us);
+    }
+  }
+  std::printf("\n| op (self time) | calls | ms | share | us per call | GFLOP/s |\n"
+              "|---|---|---|---|---|---|\n");
+  int shown = 0;
+  for (const learner::OpTime& op : p.ops) {
+    if (absl::StartsWith(op.name, "ppo.") || absl::StartsWith(op.name, "net.")) continue;
+    if (++shown > 25) break;
+    std::printf("| %s | %lld | %.1f | %.1f%% | %.1f | %s |\n", op.name.c_str(),
+                static_cast<long long>(op.calls), op.self_us / 1e3,
+                100.0 * op.self_us / std::max(1.0, self_total),
+                op.self_us / static_cast<double>(op.calls),
+                op.flops > 0 ? absl::StrFormat("%.2f", op.flops / op.self_us / 1e3).c_str()
+                             : "");
+  }
+  std::printf("\nmatrix products: %.1f MFLOP in %.1f ms of self time (%.2f GFLOP/s); "
+              "everything else: %.1f ms\n",
+              flops / 1e6, flop_us / 1e3, flop_us > 0 ? flops / flop_us / 1e3 : 0.0,
+              (self_total - flop_us) / 1e3);
+  std::printf("plain sgemm on this thread: 240x64x64 %.2f, 240x128x384 %.2f, 8x128x384 %.2f, "
+              "2400x512x512 %.2f GFLOP/s\n",
+              learner::GemmFlops(240, 64, 64) / 1e9, learner::GemmFlops(240, 128, 384) / 1e9,
+              learner::GemmFlops(8, 128, 384) / 1e9, learner::GemmFlops(2400, 512, 512) / 1e9);
+}
+
+}  // namespace
 
 absl::Status RunBenchLearner(const CommandContext& context) {
   const double seconds = absl::GetFlag(FLAGS_seconds);
@@ -261,46 +313,60 @@ absl::Status RunBenchLearner(const CommandContext& context) {
     return absl::InvalidArgumentError(
         absl::StrCat("--seconds must be in (0, 600], got ", seconds));
   }
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::printf(
       "PPO update = ppo.num_envs x ppo.num_steps samples, ppo.epochs x "
-      "ppo.minibatches gradient steps; torch threads: %d\n\n"
-      "| policy | parameters | batch (envs x steps) | update (s) | PPO samples/s | "
-      "inference actions/s (batch of envs) |\n|---|---|---|---|---|---|\n",
-      torch::get_num_threads());
+      "ppo.minibatches gradient steps, at 1 and %d update threads (ppo.update_threads); "
+      "LibTorch intra-op threads: %d\n\n"
+      "| policy | parameters | batch (envs x steps) | update threads | update (s) | speed-up | "
+      "PPO samples/s | inference actions/s (batch of envs) |\n|---|---|---|---|---|---|---|---|\n",
+      cores, torch::get_num_threads());
+  std::vector<std::pair<std::string, learner::OpProfile>> profiles;
   for (const std::string& kind : absl::GetFlag(FLAGS_policies)) {
-    CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config,
-                             LoadConfig(context, {absl::StrCat("policy.kind=", kind)}));
-    CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::LocalTrainer> trainer,
-                             learner::LocalTrainer::Create(config));
-    trainer->Iterate();  // warm-up: allocator, first-touch, Adam state
-    const learner::RolloutBatch batch = trainer->Collect();
-    // PPO updates on the same batch until the time is used (at least two).
-    int updates = 0;
-    double update_total = 0.0;
-    while (updates < 2 || update_total < seconds) {
-      update_total += trainer->ppo().Update(batch).update_seconds;
-      ++updates;
+    double one_thread_s = 0.0;
+    for (int threads : cores > 1 ? std::vector<int>{1, cores} : std::vector<int>{1}) {
+      CROWDRL_ASSIGN_OR_RETURN(
+          const v1::RunConfig config,
+          LoadConfig(context, {absl::StrCat("policy.kind=", kind),
+                               absl::StrCat("ppo.update_threads=", threads)}));
+      CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::LocalTrainer> trainer,
+                               learner::LocalTrainer::Create(config));
+      trainer->Iterate();  // warm-up: allocator, first-touch, Adam state
+      const learner::RolloutBatch batch = trainer->Collect();
+      // PPO updates on the same batch until the time is used (at least two).
+      int updates = 0;
+      double update_total = 0.0;
+      while (updates < 2 || update_total < seconds) {
+        update_total += trainer->ppo().Update(batch).update_seconds;
+        ++updates;
+      }
+      const double update_s = update_total / updates;
+      if (threads == 1) one_thread_s = update_s;
+      // Inference: one step for all envs, as an actor does.
+      policy::ActorCritic& net = trainer->ppo().net();
+      const torch::Tensor obs = batch.obs[0];
+      const torch::Tensor hidden = batch.hidden0;
+      const torch::Tensor starts = torch::zeros({batch.envs()});
+      int calls = 0;
+      const Clock::time_point start = Clock::now();
+      while (calls < 10 || Seconds(start) < seconds / 2) {
+        policy::Act(net, obs, hidden, starts, false, &trainer->ppo().generator());
+        ++calls;
+      }
+      const double act_s = Seconds(start);
+      std::printf("| %s | %lld | %lld x %lld | %d | %.4f | %.2f | %.0f | %.0f (%lld) |\n",
+                  kind.c_str(), static_cast<long long>(net->ParameterCount()),
+                  static_cast<long long>(batch.envs()), static_cast<long long>(batch.steps()),
+                  threads, update_s, one_thread_s / update_s,
+                  batch.envs() * batch.steps() / update_s, calls * batch.envs() / act_s,
+                  static_cast<long long>(batch.envs()));
+      std::fflush(stdout);
+      if (absl::GetFlag(FLAGS_profile) && threads == 1) {
+        profiles.push_back({kind, learner::ProfileOps([&] { trainer->ppo().Update(batch); })});
+      }
     }
-    const double update_s = update_total / updates;
-    // Inference: one step for all envs, as an actor does.
-    policy::ActorCritic& net = trainer->ppo().net();
-    const torch::Tensor obs = batch.obs[0];
-    const torch::Tensor hidden = batch.hidden0;
-    const torch::Tensor starts = torch::zeros({batch.envs()});
-    int calls = 0;
-    const Clock::time_point start = Clock::now();
-    while (calls < 10 || Seconds(start) < seconds / 2) {
-      policy::Act(net, obs, hidden, starts, false, &trainer->ppo().generator());
-      ++calls;
-    }
-    const double act_s = Seconds(start);
-    std::printf("| %s | %lld | %lld x %lld | %.4f | %.0f | %.0f (%lld) |\n", kind.c_str(),
-                static_cast<long long>(net->ParameterCount()),
-                static_cast<long long>(batch.envs()), static_cast<long long>(batch.steps()),
-                update_s, batch.envs() * batch.steps() / update_s,
-                calls * batch.envs() / act_s, static_cast<long long>(batch.envs()));
-    std::fflush(stdout);
   }
+  for (const auto& [kind, profile] : profiles) PrintProfile(kind, profile);
   return absl::OkStatus();
 }
 

@@ -44,6 +44,9 @@ ABSL_FLAG(std::string, checkpoint, "",
           "directory (or models/<row>), which means its checkpoints/best.pt, else its "
           "newest checkpoint. Its stored config is the base that --set and the other "
           "flags override.");
+ABSL_FLAG(bool, profile, false,
+          "bench learner: also profile one update per policy (ops by self time, "
+          "scopes, FLOP/s beside a plain GEMM).");
 ABSL_FLAG(bool, describe_policy, false,
           "Also print the network of policy.kind: sizes and parameter count.");
 ABSL_FLAG(std::vector<std::string>, policies, std::vector<std::string>({"lite", "crowdnav"}),

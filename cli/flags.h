@@ -15,6 +15,7 @@ ABSL_DECLARE_FLAG(std::string, robot_policy);
 ABSL_DECLARE_FLAG(std::string, out);
 ABSL_DECLARE_FLAG(std::string, input);
 ABSL_DECLARE_FLAG(int32_t, cases);
+ABSL_DECLARE_FLAG(bool, profile);
 ABSL_DECLARE_FLAG(int64_t, first_seed);
 ABSL_DECLARE_FLAG(std::string, protocol);
 ABSL_DECLARE_FLAG(int32_t, threads);

@@ -77,7 +77,7 @@ const std::vector<Command>& Commands() {
       {{"bench", "learner"},
        "PPO update time and samples/s, and batched inference actions/s, per "
        "policy kind.",
-       {"policies", "seconds", "config"},
+       {"policies", "seconds", "profile", "config"},
        RunBenchLearner},
       {{"bench", "train"},
        "End-to-end env steps/s of a local run (learner + --actors actors) per "

@@ -43,6 +43,7 @@
 #include "common/signals.h"
 #include "common/stopwatch.h"
 #include "common/utc_time.h"
+#include "env/seeds.h"
 #include "common/status_macros.h"
 #include "experiments/results.h"
 #include "learner/checkpoint.h"
@@ -394,15 +395,20 @@ absl::Status EvaluateCheckpoint(const std::string& checkpoint, const std::string
   return absl::OkStatus();
 }
 
-// "success rate on the N test cases: 0.004 untrained -> 0.61 trained (best checkpoint)".
-absl::Status PrintBeforeAfter(const std::string& run_dir) {
+// "success rate on 500 test cases at 5 humans: 0.000 untrained -> 0.61 trained".
+absl::Status PrintBeforeAfter(const std::string& run_dir, const v1::EvalConfig& eval) {
   CROWDRL_ASSIGN_OR_RETURN(const experiments::EvalFile before,
                            experiments::ReadEvalFile(run_dir + "/eval_untrained.json"));
   CROWDRL_ASSIGN_OR_RETURN(const experiments::EvalFile after,
                            experiments::ReadEvalFile(run_dir + "/eval.json"));
   if (before.rows.empty() || after.rows.empty()) return absl::OkStatus();
-  std::printf("\nsuccess rate on %d test cases at %d humans: %.3f untrained -> %.3f trained\n",
-              after.cases, after.rows[0].humans, before.rows[0].m[experiments::kSr],
+  const uint32_t first = FirstEvalSeed(eval);
+  const std::string cases =
+      first == env::kTestSeedBase
+          ? absl::StrCat(after.cases, " test cases")
+          : absl::StrCat(after.cases, " cases from seed ", first);
+  std::printf("\nsuccess rate on %s at %d humans: %.3f untrained -> %.3f trained\n",
+              cases.c_str(), after.rows[0].humans, before.rows[0].m[experiments::kSr],
               after.rows[0].m[experiments::kSr]);
   return absl::OkStatus();
 }
@@ -451,7 +457,7 @@ absl::Status RunTrain(const CommandContext& context) {
     std::fprintf(stderr, "crowdrl train: evaluating %s on the test cases\n", run_dir.c_str());
     CROWDRL_RETURN_IF_ERROR(EvaluateCheckpoint(run_dir, run_dir + "/eval.json"));
     if (eval_untrained) {
-      CROWDRL_RETURN_IF_ERROR(PrintBeforeAfter(run_dir));
+      CROWDRL_RETURN_IF_ERROR(PrintBeforeAfter(run_dir, config.eval()));
     }
   }
   std::fprintf(stderr,

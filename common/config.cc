@@ -292,6 +292,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.Rule(p.total_env_steps() > 0, "ppo.total_env_steps", "> 0",
          static_cast<double>(p.total_env_steps()));
   if (p.return_scaling()) v.Positive("ppo.return_scaling_clip", p.return_scaling_clip());
+  v.InRange("ppo.update_threads", p.update_threads(), 0, 64);
   v.InRange("checkpoint.keep_last", c.checkpoint().keep_last(), 1, 1000);
   v.NonNegative("checkpoint.every_updates", c.checkpoint().every_updates());
   v.NonNegative("checkpoint.every_seconds", c.checkpoint().every_seconds());

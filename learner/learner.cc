@@ -126,7 +126,8 @@ std::optional<std::string> LatestCheckpoint(const std::string& run_dir) {
 Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::ActorCritic net)
     : config_(config),
       options_(std::move(options)),
-      ppo_(net, config.ppo(), config.seed()),
+      ppo_(net, config.ppo(), config.seed(),
+           UpdateThreads(config.ppo(), config.distributed().mode() == "sync")),
       best_(config.checkpoint().best_window()) {}
 
 Learner::~Learner() {

@@ -20,7 +20,7 @@ LocalTrainer::LocalTrainer(const v1::RunConfig& config, policy::ActorCritic net)
             [seed = config.seed()](int env_index, int64_t episode) {
               return env::ActorSeed(seed, /*stream=*/0, env_index, episode);
             }),
-      ppo_(net, config.ppo(), config.seed()),
+      ppo_(net, config.ppo(), config.seed(), UpdateThreads(config.ppo(), /*sync_mode=*/true)),
       collector_(&envs_, net->dims().gru_hidden,
                  policy::SamplingSeed(config.seed(), /*stream=*/0)) {
   envs_.Reset();

@@ -3,11 +3,72 @@
 #include "learner/ppo.h"
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <ATen/record_function.h>
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
+#include <thread>
+#include <vector>
 
 namespace crowdrl::learner {
+namespace {
+
+// One shard's loss terms, already weighted by its share of the minibatch.
+struct ShardLoss {
+  double policy_loss = 0.0, value_loss = 0.0, entropy = 0.0, approx_kl = 0.0,
+         clip_fraction = 0.0;
+};
+
+void CopyWeightsAndZeroGrads(policy::ActorCritic& from, policy::ActorCritic& to) {
+  torch::NoGradGuard no_grad;
+  const std::vector<torch::Tensor> src = from->parameters();
+  const std::vector<torch::Tensor> dst = to->parameters();
+  for (size_t i = 0; i < src.size(); ++i) {
+    dst[i].copy_(src[i]);
+    if (dst[i].grad().defined()) dst[i].mutable_grad().zero_();
+  }
+}
+
+// Forward, loss and backward of the envs `idx` of the batch on `net`; the
+// loss is scaled by `weight` (the shard's share of the minibatch), so the
+// shards' gradients sum to the minibatch's.
+ShardLoss ShardForwardBackward(policy::ActorCritic& net, const RolloutBatch& batch,
+                               const torch::Tensor& obs, const torch::Tensor& starts,
+                               const torch::Tensor& advantages, const torch::Tensor& returns,
+                               const torch::Tensor& idx, double weight,
+                               const v1::PpoConfig& config) {
+  const int64_t steps = batch.steps(), n = idx.size(0), dim = obs.size(2);
+  auto take = [&](const torch::Tensor& t) { return t.index_select(1, idx).reshape({steps * n}); };
+  policy::ActorCriticOutput out;
+  {
+    RECORD_USER_SCOPE("ppo.forward");
+    out = net->Forward(obs.index_select(1, idx).reshape({steps * n, dim}),
+                       batch.hidden0.index_select(0, idx), take(starts));
+  }
+  LossTerms loss;
+  {
+    RECORD_USER_SCOPE("ppo.loss");
+    const torch::Tensor actions = batch.actions.index_select(1, idx).reshape({steps * n, 2});
+    const torch::Tensor log_probs = policy::GaussianLogProb(out.mean, net->log_std(), actions);
+    loss = ComputePpoLoss(log_probs, take(batch.log_probs), take(advantages), out.value,
+                          take(batch.values), take(returns),
+                          policy::GaussianEntropy(net->log_std(), steps * n), config);
+  }
+  {
+    RECORD_USER_SCOPE("ppo.backward");
+    (loss.total * weight).backward();
+  }
+  ShardLoss s;
+  s.policy_loss = weight * loss.policy_loss.item<double>();
+  s.value_loss = weight * loss.value_loss.item<double>();
+  s.entropy = weight * loss.entropy.item<double>();
+  s.approx_kl = weight * loss.approx_kl.item<double>();
+  s.clip_fraction = weight * loss.clip_fraction.item<double>();
+  return s;
+}
+
+}  // namespace
 
 Advantages ComputeGae(const torch::Tensor& rewards, const torch::Tensor& values,
                       const torch::Tensor& dones, const torch::Tensor& bootstrap_value,
@@ -56,10 +117,17 @@ LossTerms ComputePpoLoss(const torch::Tensor& log_probs, const torch::Tensor& ol
   return l;
 }
 
-PpoLearner::PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uint64_t seed)
+int UpdateThreads(const v1::PpoConfig& config, bool sync_mode) {
+  if (config.update_threads() > 0) return config.update_threads();
+  return sync_mode ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : 1;
+}
+
+PpoLearner::PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uint64_t seed,
+                       int threads)
     : net_(std::move(net)),
       config_(config),
       generator_(at::make_generator<at::CPUGeneratorImpl>(seed)) {
+  for (int k = 1; k < threads; ++k) replicas_.emplace_back(net_->dims());
   optimizer_ = std::make_unique<torch::optim::Adam>(
       net_->parameters(), torch::optim::AdamOptions(config_.lr()).eps(config_.adam_eps()));
   if (config_.return_scaling()) {
@@ -92,7 +160,6 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
   const auto start = std::chrono::steady_clock::now();
   const int64_t steps = batch.steps();
   const int64_t envs = batch.envs();
-  const int64_t dim = batch.obs.size(2);
   net_->train();
 
   Advantages adv = ComputeGae(batch.rewards, batch.values, batch.dones, batch.bootstrap_value,
@@ -118,28 +185,59 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
     for (int m = 0; m < config_.minibatches(); ++m) {
       const torch::Tensor idx = perm.slice(0, m * per_minibatch, (m + 1) * per_minibatch);
       const int64_t n = idx.size(0);
-      auto take = [&](const torch::Tensor& t) {
-        return t.index_select(1, idx).reshape({steps * n});
-      };
-      const policy::ActorCriticOutput out =
-          net_->Forward(obs.index_select(1, idx).reshape({steps * n, dim}),
-                        batch.hidden0.index_select(0, idx), take(starts));
-      const torch::Tensor actions = batch.actions.index_select(1, idx).reshape({steps * n, 2});
-      const torch::Tensor log_probs =
-          policy::GaussianLogProb(out.mean, net_->log_std(), actions);
-      const LossTerms loss = ComputePpoLoss(
-          log_probs, take(batch.log_probs), take(advantages), out.value, take(batch.values),
-          take(adv.returns), policy::GaussianEntropy(net_->log_std(), steps * n), config_);
+      // Shards of the minibatch's envs, one per thread (fewer when n is).
+      const std::vector<torch::Tensor> shards =
+          idx.chunk(std::min<int64_t>(threads(), n), 0);
+      std::vector<ShardLoss> losses(shards.size());
       optimizer_->zero_grad();
-      loss.total.backward();
-      const double grad_norm =
-          torch::nn::utils::clip_grad_norm_(net_->parameters(), config_.max_grad_norm());
-      optimizer_->step();
-      stats.policy_loss += loss.policy_loss.item<double>();
-      stats.value_loss += loss.value_loss.item<double>();
-      stats.entropy += loss.entropy.item<double>();
-      stats.approx_kl += loss.approx_kl.item<double>();
-      stats.clip_fraction += loss.clip_fraction.item<double>();
+      std::vector<std::exception_ptr> errors(shards.size());
+      auto work = [&](size_t k) {
+        try {
+          policy::ActorCritic& net = k == 0 ? net_ : replicas_[k - 1];
+          if (k > 0) CopyWeightsAndZeroGrads(net_, net);
+          losses[k] = ShardForwardBackward(
+              net, batch, obs, starts, advantages, adv.returns, shards[k],
+              static_cast<double>(shards[k].size(0)) / static_cast<double>(n), config_);
+        } catch (...) {
+          errors[k] = std::current_exception();  // rethrown on this thread below
+        }
+      };
+      std::vector<std::thread> helpers;
+      for (size_t k = 1; k < shards.size(); ++k) helpers.emplace_back(work, k);
+      work(0);
+      for (std::thread& t : helpers) t.join();
+      for (const std::exception_ptr& e : errors) {
+        if (e) std::rethrow_exception(e);
+      }
+      double grad_norm = 0.0;
+      {
+        RECORD_USER_SCOPE("ppo.optimizer");
+        if (shards.size() > 1) {
+          torch::NoGradGuard no_grad;
+          const std::vector<torch::Tensor> main = net_->parameters();
+          for (size_t k = 1; k < shards.size(); ++k) {
+            const std::vector<torch::Tensor> other = replicas_[k - 1]->parameters();
+            for (size_t i = 0; i < main.size(); ++i) {
+              if (!other[i].grad().defined()) continue;
+              if (main[i].grad().defined()) {
+                main[i].mutable_grad().add_(other[i].grad());
+              } else {
+                main[i].mutable_grad() = other[i].grad().clone();
+              }
+            }
+          }
+        }
+        grad_norm =
+            torch::nn::utils::clip_grad_norm_(net_->parameters(), config_.max_grad_norm());
+        optimizer_->step();
+      }
+      for (const ShardLoss& l : losses) {
+        stats.policy_loss += l.policy_loss;
+        stats.value_loss += l.value_loss;
+        stats.entropy += l.entropy;
+        stats.approx_kl += l.approx_kl;
+        stats.clip_fraction += l.clip_fraction;
+      }
       stats.grad_norm += grad_norm;
       ++updates;
     }

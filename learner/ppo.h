@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include <torch/torch.h>
 
@@ -64,9 +65,20 @@ struct PpoStats {
   double update_seconds = 0.0;
 };
 
+// ppo.update_threads as a thread count: the field when > 0, else every core
+// in sync mode (the actors wait for the update) and 1 in async mode (they
+// keep stepping on the other cores).
+int UpdateThreads(const v1::PpoConfig& config, bool sync_mode);
+
 class PpoLearner {
  public:
-  PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uint64_t seed);
+  // threads > 1 splits every minibatch by env across that many threads, each
+  // with its own copy of the network; their gradients are summed before the
+  // optimizer step (the same loss: each shard's loss is weighted by its share
+  // of the samples). Deterministic for a given thread count; across counts
+  // the update agrees to float rounding (the order of the sums changes).
+  PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uint64_t seed,
+             int threads = 1);
 
   // One update on the batch: epochs x minibatches gradient steps.
   PpoStats Update(const RolloutBatch& batch);
@@ -84,6 +96,7 @@ class PpoLearner {
   ReturnScaler* return_scaler() { return scaler_.has_value() ? &*scaler_ : nullptr; }
 
   policy::ActorCritic& net() { return net_; }
+  int threads() const { return 1 + static_cast<int>(replicas_.size()); }
   torch::optim::Adam& optimizer() { return *optimizer_; }
   at::Generator& generator() { return generator_; }
 
@@ -93,6 +106,7 @@ class PpoLearner {
   std::unique_ptr<torch::optim::Adam> optimizer_;
   at::Generator generator_;
   std::optional<ReturnScaler> scaler_;
+  std::vector<policy::ActorCritic> replicas_;  // threads - 1 copies of net_
 };
 
 }  // namespace crowdrl::learner

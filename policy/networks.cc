@@ -1,11 +1,14 @@
 #include "policy/networks.h"
 
+#include <ATen/record_function.h>
+
 #include <cmath>
 #include <limits>
 #include <vector>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "policy/gru_sequence.h"
 #include "policy/small_bmm.h"
 
 namespace crowdrl::policy {
@@ -160,8 +163,23 @@ ActorCriticImpl::PackedHumans ActorCriticImpl::EncodeHumans(const torch::Tensor&
   // [B * heads, H, d]: one small matrix per sample and head. SmallBmm runs
   // them in one loop (LibTorch's CPU bmm dispatches per matrix).
   auto project = [&](torch::nn::Linear& pre, int i) {
-    const torch::Tensor input = dims_.pre_qkv ? pre->forward(e) : e;
-    return zeros.index_copy(0, out.index, torch::nn::functional::linear(input, w[i], bias[i]))
+    // crowdnav: two linear maps in a row, W_i (W_pre e + b_pre) + b_i. With
+    // more rows than features (training minibatches) they are taken as one
+    // map with weight W_i W_pre and bias W_i b_pre + b_i: the same function
+    // and gradients, one [N, A] x [A, A] product instead of two, for one
+    // A x A x A product (autograd carries the chain rule through it). With
+    // few rows (inference for one actor's envs) that product would cost more
+    // than it saves.
+    torch::Tensor projected;
+    if (dims_.pre_qkv && e.size(0) > dims_.attn_size) {
+      projected = torch::nn::functional::linear(
+          e, torch::mm(w[i], pre->weight),
+          torch::nn::functional::linear(pre->bias, w[i], bias[i]));
+    } else {
+      projected = torch::nn::functional::linear(dims_.pre_qkv ? pre->forward(e) : e, w[i],
+                                                bias[i]);
+    }
+    return zeros.index_copy(0, out.index, projected)
         .view({b, h, heads, d})
         .transpose(1, 2)
         .reshape({b * heads, h, d});
@@ -184,11 +202,17 @@ ActorCriticImpl::PackedHumans ActorCriticImpl::EncodeHumans(const torch::Tensor&
 ActorCriticOutput ActorCriticImpl::Forward(const torch::Tensor& obs,
                                            const torch::Tensor& hidden,
                                            const torch::Tensor& starts) {
+  // RECORD_USER_SCOPE: named spans for `crowdrl bench learner --profile`
+  // (free when no profiler runs).
   const int64_t batch = hidden.size(0);
   const int64_t steps = obs.size(0) / batch;
   ObsView view = SplitObservation(obs, dims_.slot_size);
   const int64_t h = view.mask.size(1);
-  const torch::Tensor robot = robot_linear_->forward(view.robot);  // [TB, R]
+  torch::Tensor robot;  // [TB, R]
+  {
+    RECORD_USER_SCOPE("net.robot");
+    robot = robot_linear_->forward(view.robot);
+  }
   torch::Tensor attended;  // [TB, F]
   if (h == 0) {
     attended = torch::zeros({robot.size(0), dims_.human_feature});  // no slots at all
@@ -201,9 +225,15 @@ ActorCriticOutput ActorCriticImpl::Forward(const torch::Tensor& obs,
     // Slots hidden in every row of the batch contribute exactly nothing (their
     // keys are masked and their attention weights are 0): drop them. The
     // temperature below still uses all H slots, as CrowdNav++.
-    const int64_t used = full_mask.amax(0).nonzero().max().item<int64_t>() + 1;
+    // sum(0), not amax(0): LibTorch 1.13's amax over dim 0 took ~3.6 ms on [240, 20].
+    const int64_t used = full_mask.sum(0).nonzero().max().item<int64_t>() + 1;
     const torch::Tensor mask = full_mask.slice(1, 0, used);
-    const PackedHumans humans = EncodeHumans(view.humans.slice(1, 0, used), mask);
+    PackedHumans humans;
+    {
+      RECORD_USER_SCOPE("net.humans");
+      humans = EncodeHumans(view.humans.slice(1, 0, used), mask);
+    }
+    RECORD_USER_SCOPE("net.rh_attention");
     const torch::Tensor keys = rh_key_->forward(humans.features);                  // [N, K]
     const torch::Tensor query = rh_query_->forward(robot).index_select(0, humans.sample);
     // CrowdNav++ scales the dot products by H / sqrt(K).
@@ -218,11 +248,15 @@ ActorCriticOutput ActorCriticImpl::Forward(const torch::Tensor& obs,
                    .index_add(0, humans.sample, weights.unsqueeze(1) * humans.features);
   }
 
-  const torch::Tensor x = torch::cat({torch::relu(robot_node_->forward(robot)),
-                                      torch::relu(attn_node_->forward(attended))},
-                                     1);
-  const torch::Tensor seq = RunGru(gru_, x.view({steps, batch, -1}), hidden,
-                                  starts.view({steps, batch}));  // [T, B, G]
+  torch::Tensor seq;  // [T, B, G]
+  {
+    RECORD_USER_SCOPE("net.gru");
+    const torch::Tensor x = torch::cat({torch::relu(robot_node_->forward(robot)),
+                                        torch::relu(attn_node_->forward(attended))},
+                                       1);
+    seq = RunGru(gru_, x.view({steps, batch, -1}), hidden, starts.view({steps, batch}));
+  }
+  RECORD_USER_SCOPE("net.heads");
   const torch::Tensor y = gru_out_->forward(seq.view({steps * batch, -1}));
   ActorCriticOutput out;
   out.mean = mean_head_->forward(actor_->forward(y));
@@ -235,32 +269,12 @@ torch::Tensor RunGru(torch::nn::GRUCell& cell, const torch::Tensor& x,
                      const torch::Tensor& h0, const torch::Tensor& starts) {
   const int64_t steps = x.size(0), batch = x.size(1);
   const int64_t g = cell->options.hidden_size();
-  // The input projection of all steps in one product; only the recurrent
-  // part runs step by step.
+  // The input projection of all steps in one product; the recurrence is one
+  // autograd node (policy/gru_sequence.h).
   const torch::Tensor gi = torch::nn::functional::linear(x.reshape({steps * batch, -1}),
                                                          cell->weight_ih, cell->bias_ih)
                                .view({steps, batch, 3 * g});
-  const torch::Tensor keep = (1.0f - starts).unsqueeze(-1);  // [T, B, 1]
-  torch::Tensor hx = h0;
-  std::vector<torch::Tensor> outputs;
-  outputs.reserve(steps);
-  // unbind (not gi[t]): its backward stacks the step gradients once, where
-  // each select's backward would write a zero tensor of all T steps.
-  const std::vector<torch::Tensor> gi_steps = gi.unbind(0);
-  const std::vector<torch::Tensor> keep_steps = keep.unbind(0);
-  for (int64_t t = 0; t < steps; ++t) {
-    const torch::Tensor h = hx * keep_steps[t];
-    const torch::Tensor gh = torch::nn::functional::linear(h, cell->weight_hh, cell->bias_hh);
-    // chunk (not slice): its backward assembles the gradient in one cat.
-    const std::vector<torch::Tensor> i_rzn = gi_steps[t].chunk(3, 1);
-    const std::vector<torch::Tensor> h_rzn = gh.chunk(3, 1);
-    const torch::Tensor r = torch::sigmoid(i_rzn[0] + h_rzn[0]);
-    const torch::Tensor z = torch::sigmoid(i_rzn[1] + h_rzn[1]);
-    const torch::Tensor n = torch::tanh(i_rzn[2] + r * h_rzn[2]);
-    hx = n + z * (h - n);  // (1 - z) n + z h
-    outputs.push_back(hx);
-  }
-  return torch::stack(outputs);
+  return GruRecurrence(gi, h0, 1.0f - starts, cell->weight_hh, cell->bias_hh);
 }
 
 int64_t ActorCriticImpl::ParameterCount() const {

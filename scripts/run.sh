@@ -9,4 +9,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 BIN=${BUILD_DIR:-build}/cli/crowdrl
-"$BIN" train "$@"
+"$BIN" train --eval_untrained "$@"

@@ -74,3 +74,28 @@ TEST(ConfigsConformanceTest, EveryShippedConfigRunsFiniteBoundedDeterministic) {
 
 }  // namespace
 }  // namespace crowdrl
+
+namespace crowdrl {
+namespace {
+
+// The paper rows keep the paper's world and PPO whatever the embedded
+// default (a 5-human quick start with lr 1e-3, decay and return scaling).
+TEST(ConfigsConformanceTest, PaperConfigsSetThePapersCrowdAndPpo) {
+  int paper = 0;
+  for (const std::string& path : ShippedConfigs()) {
+    if (path.find("/configs/paper/") == std::string::npos) continue;
+    ++paper;
+    const auto config = LoadRunConfig(path, {});
+    ASSERT_TRUE(config.ok()) << path << ": " << config.status();
+    EXPECT_EQ(config->env().human_num(), 20) << path;
+    EXPECT_DOUBLE_EQ(config->ppo().lr(), 4e-5) << path;
+    EXPECT_FALSE(config->ppo().linear_lr_decay()) << path;
+    EXPECT_FALSE(config->ppo().return_scaling()) << path;
+    EXPECT_EQ(config->ppo().num_envs(), 16) << path;
+    EXPECT_EQ(config->ppo().total_env_steps(), 20000000) << path;
+  }
+  EXPECT_GE(paper, 7);
+}
+
+}  // namespace
+}  // namespace crowdrl

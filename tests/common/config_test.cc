@@ -12,7 +12,13 @@ namespace {
 TEST(ConfigTest, EmbeddedDefaultIsCompleteAndValid) {
   const auto config = LoadRunConfig("", {});
   ASSERT_TRUE(config.ok()) << config.status();
-  EXPECT_EQ(config->env().human_num(), 20);
+  // The quick start: 5 humans, lr 1e-3 decaying, return scaling, 400 k steps
+  // (the paper's settings are configs/paper/).
+  EXPECT_EQ(config->env().human_num(), 5);
+  EXPECT_DOUBLE_EQ(config->ppo().lr(), 1e-3);
+  EXPECT_TRUE(config->ppo().linear_lr_decay());
+  EXPECT_TRUE(config->ppo().return_scaling());
+  EXPECT_EQ(config->ppo().total_env_steps(), 400000);
   EXPECT_EQ(config->env().predictor(), "const_vel");
   EXPECT_EQ(config->reward().kind(), "crowdnav");
   EXPECT_DOUBLE_EQ(config->reward().adaptive().sigma(), 8.0);
@@ -21,7 +27,8 @@ TEST(ConfigTest, EmbeddedDefaultIsCompleteAndValid) {
   // same parameters as env/'s own defaults.
   const env::EnvParams p = ToEnvParams(config->env());
   const env::EnvParams d;
-  EXPECT_EQ(p.human_num, d.human_num);
+  EXPECT_EQ(p.human_num, 5);
+  EXPECT_EQ(d.human_num, 20);  // env/'s own default is CrowdNav++'s crowd
   EXPECT_DOUBLE_EQ(p.circle_radius, d.circle_radius);
   EXPECT_DOUBLE_EQ(p.humans.safety_space, d.humans.safety_space);
   EXPECT_DOUBLE_EQ(p.humans.neighbor_dist_min, d.humans.neighbor_dist_min);
@@ -96,7 +103,6 @@ TEST(ConfigTest, EvalFirstSeedDrawsHeldOutCasesBelowTheTrainingSeeds) {
 TEST(ConfigTest, ReturnScalingAndBestWindowAreValidated) {
   const auto config = LoadRunConfig("", {});
   ASSERT_TRUE(config.ok());
-  EXPECT_FALSE(config->ppo().return_scaling());  // the paper's reward scale
   EXPECT_DOUBLE_EQ(config->ppo().return_scaling_clip(), 10.0);
   EXPECT_EQ(config->checkpoint().best_window(), 100);
   EXPECT_EQ(LoadRunConfig("", {"ppo.return_scaling=true", "ppo.return_scaling_clip=0"})

@@ -25,7 +25,10 @@ std::string FixtureRun(const std::string& root, const std::string& name,
                        const std::vector<std::string>& sets, double sr, bool density) {
   const std::string dir = root + "/" + name;
   std::filesystem::create_directories(dir + "/checkpoints");
-  auto config = LoadRunConfig("", sets);
+  // The paper's crowd (the embedded default is the 5-human quick start).
+  std::vector<std::string> paper = {"env.human_num=20"};
+  paper.insert(paper.end(), sets.begin(), sets.end());
+  auto config = LoadRunConfig("", paper);
   EXPECT_TRUE(config.ok()) << config.status();
   WriteOrDie(dir + "/config.textproto", ConfigToText(*config));
   WriteOrDie(dir + "/curves.csv", crowdrl::testing::FixtureCurves(30));
@@ -67,7 +70,8 @@ class ReportTest : public ::testing::Test {
     ASSERT_TRUE(cells.ok());
     std::filesystem::create_directories(grid_ + "/cells/" + (*cells)[1].DirName());
     WriteOrDie(grid_ + "/grid.txt", GridDescription(params, 1, 0, "seed: 0\n"));
-    WriteOrDie(grid_ + "/base_config.textproto", "reward { kind: \"adaptive\" }\n");
+    WriteOrDie(grid_ + "/base_config.textproto",
+               "env { human_num: 20 }\nreward { kind: \"adaptive\" }\n");
     const std::string cell = grid_ + "/cells/" + (*cells)[1].DirName();
     WriteOrDie(cell + "/eval.json", FixtureEvalJson({FixtureEvalRow{20, 0.85}}));
     WriteOrDie(cell + "/cell.json", "{}");

@@ -2,11 +2,14 @@
 // and one real update on collected data.
 #include "learner/ppo.h"
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "common/config.h"
 #include "gtest/gtest.h"
 #include "learner/local_trainer.h"
+#include "policy/policy.h"
 
 namespace crowdrl::learner {
 namespace {
@@ -99,6 +102,53 @@ TEST(PpoLearnerTest, OneUpdateOnCollectedDataIsFiniteAndMovesTheWeights) {
   EXPECT_FALSE(torch::equal(before, (*trainer)->ppo().net()->parameters()[0]));
   EXPECT_EQ((*trainer)->counters().env_steps, 32);
   EXPECT_EQ((*trainer)->counters().updates, 1);
+}
+
+TEST(PpoLearnerTest, TwoUpdateThreadsGiveTheSameUpdateAsOne) {
+  auto config = LoadRunConfig("", {"ppo.num_envs=8", "ppo.num_steps=10", "ppo.epochs=2",
+                                   "ppo.minibatches=2", "ppo.lr=1e-3", "env.human_num=5",
+                                   "ppo.update_threads=1"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  auto trainer = LocalTrainer::Create(*config);
+  ASSERT_TRUE(trainer.ok()) << trainer.status();
+  const RolloutBatch batch = (*trainer)->Collect();
+  // Two learners from the same weights and seed, 1 and 2 threads.
+  auto make = [&](int threads) {
+    auto net = policy::MakeNetwork(*config);
+    EXPECT_TRUE(net.ok());
+    return std::make_unique<PpoLearner>(*net, config->ppo(), config->seed(), threads);
+  };
+  auto one = make(1);
+  auto two = make(2);
+  EXPECT_EQ(one->threads(), 1);
+  EXPECT_EQ(two->threads(), 2);
+  const PpoStats a = one->Update(batch);
+  const PpoStats b = two->Update(batch);
+  // The same loss: shards weighted by their share of the minibatch; only the
+  // order of float sums differs.
+  EXPECT_NEAR(a.policy_loss, b.policy_loss, 1e-5);
+  EXPECT_NEAR(a.value_loss, b.value_loss, 1e-5 * std::max(1.0, std::abs(a.value_loss)));
+  EXPECT_NEAR(a.entropy, b.entropy, 1e-6);
+  EXPECT_NEAR(a.grad_norm, b.grad_norm, 1e-4 * std::max(1.0, a.grad_norm));
+  const auto pa = one->net()->parameters();
+  const auto pb = two->net()->parameters();
+  ASSERT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_TRUE(torch::allclose(pa[i], pb[i], 1e-4, 1e-6))
+        << "parameter " << i << ": max difference " << (pa[i] - pb[i]).abs().max();
+  }
+  // And the update moved the weights (the comparison is not vacuous).
+  auto fresh = make(1);
+  EXPECT_FALSE(torch::allclose(fresh->net()->parameters()[0], pa[0]));
+}
+
+TEST(PpoLearnerTest, UpdateThreadsDefaultToEveryCoreInSyncModeOnly) {
+  v1::PpoConfig c;
+  EXPECT_EQ(UpdateThreads(c, /*sync_mode=*/false), 1);
+  EXPECT_GE(UpdateThreads(c, /*sync_mode=*/true), 1);
+  c.set_update_threads(3);
+  EXPECT_EQ(UpdateThreads(c, false), 3);
+  EXPECT_EQ(UpdateThreads(c, true), 3);
 }
 
 TEST(PpoLearnerTest, LinearLearningRateDecay) {
