@@ -564,6 +564,10 @@ absl::Status RunBenchTrain(const CommandContext& context) {
     LocalRunResult result;
     double wall_s;
     int envs;
+    // Samples per second the PPO update alone consumes: E x T over the mean
+    // update time of the run's curves (0 when unknown).
+    double learner_bound = 0.0;
+    int update_threads = 1;
   };
   std::vector<Row> rows;
   for (const std::string& mode : absl::GetFlag(FLAGS_modes)) {
@@ -581,22 +585,38 @@ absl::Status RunBenchTrain(const CommandContext& context) {
     CROWDRL_ASSIGN_OR_RETURN(LocalRunResult result,
                              RunLocal(config, run_dir, actors, false,
                                       absl::StrCat("crowdrl bench train (", mode, ")"), 5.0));
-    rows.push_back(Row{mode, result, SecondsSince(start), config.distributed().envs_per_actor()});
+    Row row{mode, result, SecondsSince(start), config.distributed().envs_per_actor()};
+    if (absl::StatusOr<experiments::Curves> curves =
+            experiments::ReadCurves(run_dir + "/curves.csv");
+        curves.ok() && curves->columns.count("update_seconds") > 0) {
+      const std::vector<double>& u = curves->columns.at("update_seconds");
+      double sum = 0.0;
+      for (double v : u) sum += v;
+      if (!u.empty() && sum > 0) {
+        row.learner_bound = static_cast<double>(config.ppo().num_envs()) *
+                            config.ppo().num_steps() * static_cast<double>(u.size()) / sum;
+      }
+    }
+    row.update_threads = learner::UpdateThreads(config.ppo(), mode == "sync");
+    rows.push_back(row);
     if (StopRequested()) break;
   }
   std::error_code ec;
   std::filesystem::remove_all(base, ec);
   std::string table =
-      "| mode | actors | envs/actor | env steps | updates | wall (s) | env steps/s (whole run) | "
-      "env steps/s (steady) | dropped chunks |\n|---|---|---|---|---|---|---|---|---|\n";
+      "| mode | actors | envs/actor | update threads | env steps | updates | wall (s) | "
+      "env steps/s (whole run) | env steps/s (steady) | learner-only bound (env steps/s) | "
+      "steady / bound | dropped chunks |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& r : rows) {
     int64_t dropped = 0;
     for (const auto& [reason, count] : r.result.final.dropped_by_reason) dropped += count;
-    absl::StrAppendFormat(&table, "| %s | %d | %d | %d | %d | %.1f | %.0f | %.0f | %d |\n", r.mode,
-                          actors, r.envs, r.result.final.counters.env_steps,
-                          r.result.final.counters.updates, r.wall_s,
-                          r.result.final.counters.env_steps / std::max(1e-9, r.wall_s),
-                          r.result.steady_env_steps_per_s, dropped);
+    absl::StrAppendFormat(
+        &table, "| %s | %d | %d | %d | %d | %d | %.1f | %.0f | %.0f | %.0f | %.2f | %d |\n",
+        r.mode, actors, r.envs, r.update_threads, r.result.final.counters.env_steps,
+        r.result.final.counters.updates, r.wall_s,
+        r.result.final.counters.env_steps / std::max(1e-9, r.wall_s),
+        r.result.steady_env_steps_per_s, r.learner_bound,
+        r.learner_bound > 0 ? r.result.steady_env_steps_per_s / r.learner_bound : 0.0, dropped);
   }
   std::fputs(table.c_str(), stdout);
   const std::string out = absl::GetFlag(FLAGS_out);
@@ -612,6 +632,8 @@ absl::Status RunBenchTrain(const CommandContext& context) {
         .Field("wall_time_s", r.wall_s)
         .Field("env_steps_per_s", r.result.final.counters.env_steps / std::max(1e-9, r.wall_s))
         .Field("steady_env_steps_per_s", r.result.steady_env_steps_per_s)
+        .Field("update_threads", r.update_threads)
+        .Field("learner_only_env_steps_per_s", r.learner_bound)
         .EndObject();
   }
   json.EndArray().EndObject();

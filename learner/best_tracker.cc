@@ -14,7 +14,8 @@ void BestTracker::Add(double episode_return) {
 }
 
 double BestTracker::mean() const {
-  return returns_.empty() ? std::nan("") : sum_ / static_cast<double>(returns_.size());
+  return returns_.empty() ? std::nan("")
+                          : sum_ / static_cast<double>(returns_.size());
 }
 
 bool BestTracker::TakeImprovement() {

@@ -22,7 +22,9 @@ class BestTracker {
   bool TakeImprovement();
 
   int window() const { return window_; }
-  bool full() const { return window_ > 0 && static_cast<int>(returns_.size()) == window_; }
+  bool full() const {
+    return window_ > 0 && static_cast<int>(returns_.size()) == window_;
+  }
   double mean() const;  // of the window so far (NaN when empty)
   double best() const { return best_; }
   // A best kept from before a resume (best.json).

@@ -17,18 +17,21 @@ OpProfile ProfileOnce(const std::function<void()>& fn, bool count_flops) {
   // Counting FLOPs needs the input shapes, which costs time per op: the
   // timing pass runs without them.
   prof::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(
-      torch::profiler::impl::ProfilerState::CPU, /*report_input_shapes=*/count_flops,
-      /*profile_memory=*/false, /*with_stack=*/false, /*with_flops=*/count_flops));
+      torch::profiler::impl::ProfilerState::CPU,
+      /*report_input_shapes=*/count_flops,
+      /*profile_memory=*/false, /*with_stack=*/false,
+      /*with_flops=*/count_flops));
   const auto start = std::chrono::steady_clock::now();
   fn();
   OpProfile out;
-  out.wall_us =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start)
-          .count();
+  out.wall_us = std::chrono::duration<double, std::micro>(
+                    std::chrono::steady_clock::now() - start)
+                    .count();
   prof::thread_event_lists lists = prof::disableProfilerLegacy();
   std::map<std::string, OpTime> by_name;
   for (std::vector<prof::LegacyEvent>& events : lists) {
-    // Ranges nest per thread: a stack of open pushes with their children's time.
+    // Ranges nest per thread: a stack of open pushes with their children's
+    // time.
     struct Open {
       prof::LegacyEvent* push;
       double child_us;
@@ -39,9 +42,9 @@ OpProfile ProfileOnce(const std::function<void()>& fn, bool count_flops) {
         stack.push_back({&e, 0.0});
       } else if (e.kindStr() == "pop" && !stack.empty()) {
         // A pop closes the open push with its handle (normally the top).
-        auto it = std::find_if(stack.rbegin(), stack.rend(), [&](const Open& o) {
-          return o.push->handle() == e.handle();
-        });
+        auto it = std::find_if(
+            stack.rbegin(), stack.rend(),
+            [&](const Open& o) { return o.push->handle() == e.handle(); });
         if (it == stack.rend()) continue;
         const Open open = *it;
         stack.erase(std::next(it).base(), stack.end());
@@ -69,10 +72,12 @@ OpProfile ProfileOps(const std::function<void()>& fn) {
   std::map<std::string, double> flops;
   for (const OpTime& op : counted.ops) flops[op.name] = op.flops / op.calls;
   for (OpTime& op : timed.ops) {
-    if (auto it = flops.find(op.name); it != flops.end()) op.flops = it->second * op.calls;
+    if (auto it = flops.find(op.name); it != flops.end())
+      op.flops = it->second * op.calls;
   }
-  std::sort(timed.ops.begin(), timed.ops.end(),
-            [](const OpTime& a, const OpTime& b) { return a.self_us > b.self_us; });
+  std::sort(
+      timed.ops.begin(), timed.ops.end(),
+      [](const OpTime& a, const OpTime& b) { return a.self_us > b.self_us; });
   return timed;
 }
 
@@ -88,7 +93,8 @@ double GemmFlops(int64_t m, int64_t k, int64_t n, double seconds) {
     torch::mm_out(c, a, b);
     ++reps;
     elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
   }
   return 2.0 * m * n * k * reps / elapsed;
 }

@@ -18,7 +18,8 @@ void RunningMeanStd::Update(const double* x, int64_t n) {
   for (int64_t i = 0; i < n; ++i) batch_mean += x[i];
   batch_mean /= static_cast<double>(n);
   double batch_var = 0.0;
-  for (int64_t i = 0; i < n; ++i) batch_var += (x[i] - batch_mean) * (x[i] - batch_mean);
+  for (int64_t i = 0; i < n; ++i)
+    batch_var += (x[i] - batch_mean) * (x[i] - batch_mean);
   batch_var /= static_cast<double>(n);
   const double batch_count = static_cast<double>(n);
   const double delta = batch_mean - mean;
@@ -30,8 +31,8 @@ void RunningMeanStd::Update(const double* x, int64_t n) {
   count = total;
 }
 
-void ReturnScaler::Scale(float* rewards, const float* dones, int64_t steps, int64_t envs,
-                         uint64_t stream) {
+void ReturnScaler::Scale(float* rewards, const float* dones, int64_t steps,
+                         int64_t envs, uint64_t stream) {
   ++scale_calls_;
   std::vector<StreamReturn*> g(envs);
   for (int64_t e = 0; e < envs; ++e) {
@@ -55,7 +56,8 @@ void ReturnScaler::Scale(float* rewards, const float* dones, int64_t steps, int6
   }
   if (scale_calls_ % kIdleCalls == 0) {
     for (auto it = returns_.begin(); it != returns_.end();) {
-      it = scale_calls_ - it->second.touched >= kIdleCalls ? returns_.erase(it) : std::next(it);
+      it = scale_calls_ - it->second.touched >= kIdleCalls ? returns_.erase(it)
+                                                           : std::next(it);
     }
   }
 }

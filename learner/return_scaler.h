@@ -35,7 +35,8 @@ class ReturnScaler {
 
   // rewards and dones are [steps, envs], time-major (row t * envs + e);
   // column e belongs to stream (stream, e). Scales rewards in place.
-  void Scale(float* rewards, const float* dones, int64_t steps, int64_t envs, uint64_t stream);
+  void Scale(float* rewards, const float* dones, int64_t steps, int64_t envs,
+             uint64_t stream);
 
   const RunningMeanStd& stats() const { return stats_; }
   void set_stats(const RunningMeanStd& s) { stats_ = s; }

@@ -10,11 +10,14 @@ using torch::autograd::tensor_list;
 
 inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
-class GruRecurrenceFunction : public torch::autograd::Function<GruRecurrenceFunction> {
+class GruRecurrenceFunction
+    : public torch::autograd::Function<GruRecurrenceFunction> {
  public:
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& gi_in,
-                               const torch::Tensor& h0_in, const torch::Tensor& keep_in,
-                               const torch::Tensor& w_hh, const torch::Tensor& b_hh) {
+                               const torch::Tensor& h0_in,
+                               const torch::Tensor& keep_in,
+                               const torch::Tensor& w_hh,
+                               const torch::Tensor& b_hh) {
     const torch::Tensor gi = gi_in.contiguous();
     const torch::Tensor h0 = h0_in.contiguous();
     const torch::Tensor keep = keep_in.contiguous();
@@ -22,7 +25,8 @@ class GruRecurrenceFunction : public torch::autograd::Function<GruRecurrenceFunc
     const torch::Tensor out = torch::empty({steps, batch, g}, gi.options());
     // Saved for backward: the masked input state, the gates and gh_n.
     const torch::Tensor hs = torch::empty({steps, batch, g}, gi.options());
-    const torch::Tensor gates = torch::empty({steps, batch, 4 * g}, gi.options());
+    const torch::Tensor gates =
+        torch::empty({steps, batch, 4 * g}, gi.options());
     torch::Tensor gh = torch::empty({batch, 3 * g}, gi.options());
     const torch::Tensor w_t = w_hh.t();
     for (int64_t t = 0; t < steps; ++t) {
@@ -67,9 +71,12 @@ class GruRecurrenceFunction : public torch::autograd::Function<GruRecurrenceFunc
     const torch::Tensor d_out = grad_outputs[0].contiguous();
     const int64_t steps = hs.size(0), batch = hs.size(1), g = hs.size(2);
     // d(gi) per step equals d(gh) but for the n gate (r scales gh_n).
-    const torch::Tensor d_gi = torch::empty({steps, batch, 3 * g}, hs.options());
-    const torch::Tensor d_gh = torch::empty({steps, batch, 3 * g}, hs.options());
-    torch::Tensor carry = torch::zeros({batch, g}, hs.options());  // dL/d(h' of step t)
+    const torch::Tensor d_gi =
+        torch::empty({steps, batch, 3 * g}, hs.options());
+    const torch::Tensor d_gh =
+        torch::empty({steps, batch, 3 * g}, hs.options());
+    torch::Tensor carry =
+        torch::zeros({batch, g}, hs.options());  // dL/d(h' of step t)
     torch::Tensor d_h = torch::empty({batch, g}, hs.options());
     for (int64_t t = steps - 1; t >= 0; --t) {
       const float* dout = d_out.data_ptr<float>() + t * batch * g;
@@ -83,7 +90,8 @@ class GruRecurrenceFunction : public torch::autograd::Function<GruRecurrenceFunc
         const float* gb = gate + b * 4 * g;
         for (int64_t j = 0; j < g; ++j) {
           const int64_t i = b * g + j;
-          const float r = gb[j], z = gb[g + j], n = gb[2 * g + j], ghn = gb[3 * g + j];
+          const float r = gb[j], z = gb[g + j], n = gb[2 * g + j],
+                      ghn = gb[3 * g + j];
           const float dnew = dout[i] + c[i];
           const float dn = dnew * (1.0f - z);
           const float dz = dnew * (h[i] - n);
@@ -110,7 +118,8 @@ class GruRecurrenceFunction : public torch::autograd::Function<GruRecurrenceFunc
       }
     }
     const torch::Tensor flat_dgh = d_gh.view({steps * batch, 3 * g});
-    const torch::Tensor d_w = torch::mm(flat_dgh.t(), hs.view({steps * batch, g}));
+    const torch::Tensor d_w =
+        torch::mm(flat_dgh.t(), hs.view({steps * batch, g}));
     const torch::Tensor d_b = flat_dgh.sum(0);
     return {d_gi, carry, torch::Tensor(), d_w, d_b};
   }
@@ -119,15 +128,18 @@ class GruRecurrenceFunction : public torch::autograd::Function<GruRecurrenceFunc
 }  // namespace
 
 torch::Tensor GruRecurrence(const torch::Tensor& gi, const torch::Tensor& h0,
-                            const torch::Tensor& keep, const torch::Tensor& w_hh,
+                            const torch::Tensor& keep,
+                            const torch::Tensor& w_hh,
                             const torch::Tensor& b_hh) {
-  TORCH_CHECK(gi.scalar_type() == torch::kFloat32 && h0.scalar_type() == torch::kFloat32,
+  TORCH_CHECK(gi.scalar_type() == torch::kFloat32 &&
+                  h0.scalar_type() == torch::kFloat32,
               "GruRecurrence: float32 only");
   TORCH_CHECK(gi.dim() == 3 && h0.dim() == 2 && keep.dim() == 2 &&
                   gi.size(1) == h0.size(0) && gi.size(2) == 3 * h0.size(1) &&
                   keep.size(0) == gi.size(0) && keep.size(1) == gi.size(1),
               "GruRecurrence: shapes gi [T, B, 3G], h0 [B, G], keep [T, B]");
-  return GruRecurrenceFunction::apply(gi, h0, keep.to(torch::kFloat32), w_hh, b_hh);
+  return GruRecurrenceFunction::apply(gi, h0, keep.to(torch::kFloat32), w_hh,
+                                      b_hh);
 }
 
 }  // namespace crowdrl::policy

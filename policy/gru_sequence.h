@@ -27,7 +27,8 @@ namespace crowdrl::policy {
 // b_hh [3G]. Returns the states after every step, [T, B, G]; differentiable
 // in gi, h0, w_hh and b_hh.
 torch::Tensor GruRecurrence(const torch::Tensor& gi, const torch::Tensor& h0,
-                            const torch::Tensor& keep, const torch::Tensor& w_hh,
+                            const torch::Tensor& keep,
+                            const torch::Tensor& w_hh,
                             const torch::Tensor& b_hh);
 
 }  // namespace crowdrl::policy

@@ -16,12 +16,16 @@ namespace {
 
 // 5 humans, 2 epochs, one actor with all 16 envs: 480 env steps per update.
 std::vector<std::string> TrainArgs(const std::string& dir, int64_t budget) {
-  return {"train", "--actors=1", "--skip_eval", "--run_dir=" + dir,
-          "--set", "env.human_num=5", "--set", "ppo.epochs=2",
-          "--set", absl::StrCat("ppo.total_env_steps=", budget),
-          "--set", "checkpoint.best_window=5", "--set", "checkpoint.every_updates=4",
-          "--set", "ppo.lr=0.001", "--set", "ppo.linear_lr_decay=true",
-          "--set", "ppo.return_scaling=true"};
+  return {"train",       "--actors=1",
+          "--skip_eval", "--run_dir=" + dir,
+          "--set",       "env.human_num=5",
+          "--set",       "ppo.epochs=2",
+          "--set",       absl::StrCat("ppo.total_env_steps=", budget),
+          "--set",       "checkpoint.best_window=5",
+          "--set",       "checkpoint.every_updates=4",
+          "--set",       "ppo.lr=0.001",
+          "--set",       "ppo.linear_lr_decay=true",
+          "--set",       "ppo.return_scaling=true"};
 }
 
 TEST(TrainingOptionsTest, BestCheckpointKeptAcrossResumeAndEvalTakesIt) {
@@ -40,7 +44,8 @@ TEST(TrainingOptionsTest, BestCheckpointKeptAcrossResumeAndEvalTakesIt) {
   EXPECT_LE(update1, 10);
   EXPECT_EQ(Num(best1, "window"), 5);
   EXPECT_EQ(Num(best1, "env_steps"), 480 * update1);
-  EXPECT_EQ(Num(ReadJson(dir + "/summary.json"), "best_checkpoint_update"), update1);
+  EXPECT_EQ(Num(ReadJson(dir + "/summary.json"), "best_checkpoint_update"),
+            update1);
   const std::string best_bytes = ReadFileOrDie(dir + "/checkpoints/best.pt");
   EXPECT_NE(best_bytes, "stale");
 
@@ -48,7 +53,9 @@ TEST(TrainingOptionsTest, BestCheckpointKeptAcrossResumeAndEvalTakesIt) {
   const auto curves = ReadCurves(dir);
   ASSERT_EQ(curves.size(), 10u);
   for (size_t k = 1; k <= curves.size(); ++k) {
-    EXPECT_NEAR(curves[k - 1].at("lr"), 0.001 * (1.0 - 480.0 * (k - 1) / 4800.0), 1e-12) << k;
+    EXPECT_NEAR(curves[k - 1].at("lr"),
+                0.001 * (1.0 - 480.0 * (k - 1) / 4800.0), 1e-12)
+        << k;
   }
 
   // Resume to twice the budget: the best so far is the bar to beat.
@@ -56,8 +63,9 @@ TEST(TrainingOptionsTest, BestCheckpointKeptAcrossResumeAndEvalTakesIt) {
   resume.push_back("--resume");
   const CommandResult second = RunCrowdrl(resume, 240);
   ASSERT_EQ(second.exit_code, 0) << second.err;
-  EXPECT_TRUE(absl::StrContains(
-      second.err, absl::StrCat("best checkpoint so far: update ", static_cast<int>(update1))))
+  EXPECT_TRUE(absl::StrContains(second.err,
+                                absl::StrCat("best checkpoint so far: update ",
+                                             static_cast<int>(update1))))
       << second.err;
   const auto best2 = ReadJson(dir + "/checkpoints/best.json");
   EXPECT_GE(Num(best2, "mean_return"), mean1);
@@ -70,27 +78,34 @@ TEST(TrainingOptionsTest, BestCheckpointKeptAcrossResumeAndEvalTakesIt) {
 
   // eval --checkpoint=RUN_DIR takes the best and says so.
   const std::string out = dir + "/eval.json";
-  const CommandResult eval = RunCrowdrl(
-      {"eval", "--checkpoint=" + dir, "--cases=4", "--humans=5", "--out=" + out}, 120);
+  const CommandResult eval =
+      RunCrowdrl({"eval", "--checkpoint=" + dir, "--cases=4", "--humans=5",
+                  "--out=" + out},
+                 120);
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
-  EXPECT_TRUE(absl::StrContains(eval.err, "best.pt (best moving-average training return)"))
+  EXPECT_TRUE(absl::StrContains(
+      eval.err, "best.pt (best moving-average training return)"))
       << eval.err;
   EXPECT_EQ(Field(ReadJson(out), "checkpoint_kind").string_value(), "best");
   // On the validation cases, by flag.
   const CommandResult validation =
-      RunCrowdrl({"eval", "--checkpoint=" + dir + "/checkpoints/best.pt", "--cases=2",
-                  "--humans=5", "--first_seed=425"},
+      RunCrowdrl({"eval", "--checkpoint=" + dir + "/checkpoints/best.pt",
+                  "--cases=2", "--humans=5", "--first_seed=425"},
                  120);
   ASSERT_EQ(validation.exit_code, 0) << validation.err;
-  EXPECT_TRUE(absl::StrContains(validation.out, "first_seed=425")) << validation.out;
-  EXPECT_TRUE(absl::StrContains(validation.err, "(as given)")) << validation.err;
+  EXPECT_TRUE(absl::StrContains(validation.out, "first_seed=425"))
+      << validation.out;
+  EXPECT_TRUE(absl::StrContains(validation.err, "(as given)"))
+      << validation.err;
 }
 
 TEST(TrainingOptionsTest, EvalOfADirectoryWithoutCheckpointsSaysSo) {
   const std::string dir = MakeTempDir("no_checkpoints");
-  const CommandResult r = RunCrowdrl({"eval", "--checkpoint=" + dir, "--cases=1"}, 60);
+  const CommandResult r =
+      RunCrowdrl({"eval", "--checkpoint=" + dir, "--cases=1"}, 60);
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_TRUE(absl::StrContains(r.err, "without checkpoints/best.pt or checkpoints/ckpt-*.pt"))
+  EXPECT_TRUE(absl::StrContains(
+      r.err, "without checkpoints/best.pt or checkpoints/ckpt-*.pt"))
       << r.err;
 }
 

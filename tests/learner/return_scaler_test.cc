@@ -30,8 +30,8 @@ TEST(RunningMeanStdTest, MergesBatchesLikeOnePass) {
 TEST(ReturnScalerTest, MatchesHandComputedValues) {
   // gamma 0.9, two envs, two steps; env 1's episode ends at step 0.
   ReturnScaler scaler(/*gamma=*/0.9, /*clip=*/10.0);
-  std::vector<float> rewards = {1.0f, -2.0f,   // t = 0
-                                3.0f, 0.5f};   // t = 1
+  std::vector<float> rewards = {1.0f, -2.0f,  // t = 0
+                                3.0f, 0.5f};  // t = 1
   const std::vector<float> dones = {0.0f, 1.0f, 0.0f, 0.0f};
   scaler.Scale(rewards.data(), dones.data(), 2, 2, /*stream=*/7);
   // t = 0: G = (1, -2), batch mean -0.5, variance 2.25; the prior (count
@@ -93,7 +93,7 @@ TEST(BestTrackerTest, MovingAverageOverTheWindow) {
   EXPECT_TRUE(best.TakeImprovement());  // (1 + 2 + 3) / 3
   EXPECT_DOUBLE_EQ(best.best(), 2.0);
   EXPECT_FALSE(best.TakeImprovement());  // the same window again
-  best.Add(0.0);                          // (2 + 3 + 0) / 3 = 5/3
+  best.Add(0.0);                         // (2 + 3 + 0) / 3 = 5/3
   EXPECT_FALSE(best.TakeImprovement());
   EXPECT_NEAR(best.mean(), 5.0 / 3.0, 1e-12);
   best.Add(10.0);  // (3 + 0 + 10) / 3 = 13/3

@@ -49,10 +49,12 @@ Inputs MakeInputs(int64_t steps, int64_t batch, int64_t g, uint64_t seed) {
 
 TEST(GruRecurrenceTest, OutputsMatchTheOpByOpCell) {
   const Inputs in = MakeInputs(6, 3, 5, 1);
-  const torch::Tensor ours = GruRecurrence(in.gi, in.h0, in.keep, in.w_hh, in.b_hh);
+  const torch::Tensor ours =
+      GruRecurrence(in.gi, in.h0, in.keep, in.w_hh, in.b_hh);
   const torch::Tensor ref = Reference(in.gi, in.h0, in.keep, in.w_hh, in.b_hh);
   ASSERT_EQ(ours.sizes(), ref.sizes());
-  EXPECT_TRUE(torch::allclose(ours, ref, 1e-5, 1e-6)) << (ours - ref).abs().max();
+  EXPECT_TRUE(torch::allclose(ours, ref, 1e-5, 1e-6))
+      << (ours - ref).abs().max();
 }
 
 TEST(GruRecurrenceTest, GradientsMatchAutograd) {
@@ -62,15 +64,17 @@ TEST(GruRecurrenceTest, GradientsMatchAutograd) {
   const torch::Tensor weight = torch::randn({7, 4, 6});
   (GruRecurrence(a.gi, a.h0, a.keep, a.w_hh, a.b_hh) * weight).sum().backward();
   (Reference(b.gi, b.h0, b.keep, b.w_hh, b.b_hh) * weight).sum().backward();
-  const std::vector<std::pair<const char*, std::pair<torch::Tensor, torch::Tensor>>> grads = {
-      {"gi", {a.gi.grad(), b.gi.grad()}},
-      {"h0", {a.h0.grad(), b.h0.grad()}},
-      {"w_hh", {a.w_hh.grad(), b.w_hh.grad()}},
-      {"b_hh", {a.b_hh.grad(), b.b_hh.grad()}}};
+  const std::vector<
+      std::pair<const char*, std::pair<torch::Tensor, torch::Tensor>>>
+      grads = {{"gi", {a.gi.grad(), b.gi.grad()}},
+               {"h0", {a.h0.grad(), b.h0.grad()}},
+               {"w_hh", {a.w_hh.grad(), b.w_hh.grad()}},
+               {"b_hh", {a.b_hh.grad(), b.b_hh.grad()}}};
   for (const auto& [name, pair] : grads) {
     ASSERT_TRUE(pair.first.defined()) << name;
     EXPECT_TRUE(torch::allclose(pair.first, pair.second, 1e-4, 1e-5))
-        << name << ": max difference " << (pair.first - pair.second).abs().max();
+        << name << ": max difference "
+        << (pair.first - pair.second).abs().max();
   }
   // The reset at step 0 of env 0 cuts h0's row 0 off entirely.
   EXPECT_EQ(a.h0.grad()[0].abs().sum().item<float>(), 0.0f);
@@ -79,10 +83,11 @@ TEST(GruRecurrenceTest, GradientsMatchAutograd) {
 TEST(GruRecurrenceTest, RunsWithoutGradients) {
   const Inputs in = MakeInputs(3, 2, 4, 3);
   torch::NoGradGuard no_grad;
-  const torch::Tensor out = GruRecurrence(in.gi, in.h0, in.keep, in.w_hh, in.b_hh);
+  const torch::Tensor out =
+      GruRecurrence(in.gi, in.h0, in.keep, in.w_hh, in.b_hh);
   EXPECT_FALSE(out.requires_grad());
-  EXPECT_TRUE(torch::allclose(out, Reference(in.gi, in.h0, in.keep, in.w_hh, in.b_hh), 1e-5,
-                              1e-6));
+  EXPECT_TRUE(torch::allclose(
+      out, Reference(in.gi, in.h0, in.keep, in.w_hh, in.b_hh), 1e-5, 1e-6));
 }
 
 }  // namespace
