@@ -191,8 +191,14 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
       std::vector<ShardLoss> losses(shards.size());
       optimizer_->zero_grad();
       std::vector<std::exception_ptr> errors(shards.size());
+      // LibTorch's intra-op (OpenMP) thread count is per thread: a new thread
+      // starts at the library default, not at what this thread was set to.
+      // Helpers use this thread's count, so each shard computes exactly as on
+      // the caller (and two update threads do not each fork OpenMP teams).
+      const int intra_op_threads = torch::get_num_threads();
       auto work = [&](size_t k) {
         try {
+          if (k > 0) torch::set_num_threads(intra_op_threads);
           policy::ActorCritic& net = k == 0 ? net_ : replicas_[k - 1];
           if (k > 0) CopyWeightsAndZeroGrads(net_, net);
           losses[k] = ShardForwardBackward(
