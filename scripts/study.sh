@@ -17,7 +17,7 @@ OUT=${1:-runs/study}
 STEPS=${STUDY_STEPS:-2000000}
 GRIDS=${STUDY_GRIDS:-"decay const"}
 common=(--config=configs/paper/constvel_hhattn_crowdnav.textproto
-        --set policy.kind=lite --set "ppo.total_env_steps=$STEPS"
+        --set policy.kind=lite --set "ppo.total_env_steps=$STEPS" --set ppo.update_threads=1
         --first_seed=425 --cases=500 --humans=20)
 # The first --param turns slowest: the crowdnav reward with return scaling
 # runs first.
