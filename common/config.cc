@@ -1,5 +1,6 @@
 #include "common/config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -54,6 +55,18 @@ class CollectingErrors final : public pb::io::ErrorCollector {
   std::string first_;
 };
 
+// Upper bounds of validation: far beyond any real use, small enough that
+// nothing derived from them overflows.
+constexpr double kMaxTimeStep = 10;       // s
+constexpr double kMaxTimeLimit = 1e5;     // s
+constexpr double kMaxEpisodeSteps = 1e6;  // time_limit / time_step
+constexpr double kMaxLength = 1e4;        // m
+constexpr double kMaxRadius = 100;        // m
+constexpr double kMaxSpeed = 100;         // m/s
+constexpr double kMaxRewardScale = 1e3;   // any one reward weight, penalty or width
+constexpr double kMaxSeconds = 86400;     // timeouts, back-offs, checkpoint interval
+constexpr double kMaxEnvSteps = 1e13;
+
 // Validation: records the first broken rule as "<path> must be <rule>, got <v>".
 class Validator {
  public:
@@ -61,6 +74,14 @@ class Validator {
   void NonNegative(absl::string_view path, double v) { Rule(v >= 0, path, ">= 0", v); }
   void NonPositive(absl::string_view path, double v) { Rule(v <= 0, path, "<= 0", v); }
   void Finite(absl::string_view path, double v) { Rule(true, path, "finite", v); }
+  // Upper bounds keep every later conversion (seconds to milliseconds, a
+  // time limit to a step count, a radius to a crowd size) in range.
+  void PositiveAtMost(absl::string_view path, double v, double hi) {
+    Rule(v > 0 && v <= hi, path, absl::StrCat("in (0, ", hi, "]"), v);
+  }
+  void NonNegativeAtMost(absl::string_view path, double v, double hi) { InRange(path, v, 0, hi); }
+  void NonPositiveAtLeast(absl::string_view path, double v, double lo) { InRange(path, v, lo, 0); }
+  void Magnitude(absl::string_view path, double v, double hi) { InRange(path, v, -hi, hi); }
   void InRange(absl::string_view path, double v, double lo, double hi) {
     Rule(v >= lo && v <= hi, path, absl::StrCat("in [", lo, ", ", hi, "]"), v);
   }
@@ -177,9 +198,14 @@ absl::Status ApplyOverride(absl::string_view assignment, v1::RunConfig* config) 
 absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   Validator v;
   const v1::EnvConfig& e = c.env();
-  v.Positive("env.time_step", e.time_step());
-  v.Rule(e.time_limit() > 1.0, "env.time_limit", "> 1 (timeout at limit - 1)",
-         e.time_limit());
+  v.PositiveAtMost("env.time_step", e.time_step(), kMaxTimeStep);
+  v.Rule(e.time_limit() > 1.0 && e.time_limit() <= kMaxTimeLimit, "env.time_limit",
+         absl::StrCat("in (1, ", kMaxTimeLimit, "] (timeout at limit - 1)"), e.time_limit());
+  if (e.time_step() > 0 && std::isfinite(e.time_limit())) {
+    v.Rule(e.time_limit() / e.time_step() <= kMaxEpisodeSteps, "env.time_limit",
+           absl::StrCat("at most ", kMaxEpisodeSteps, " steps of env.time_step"),
+           e.time_limit());
+  }
   v.Positive("env.goal_change_period", e.goal_change_period());
   if (e.time_step() > 0 && e.goal_change_period() > 0) {
     const double steps = e.goal_change_period() / e.time_step();
@@ -190,69 +216,81 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.InRange("env.goal_change_chance", e.goal_change_chance(), 0, 1);
   v.OneOf("env.predictor", e.predictor(), {"none", "const_vel", "truth"});
   v.InRange("env.predict_steps", e.predict_steps(), 1, 20);
-  v.Positive("env.arena_size", e.arena_size());
+  v.PositiveAtMost("env.arena_size", e.arena_size(), kMaxLength);
   v.Rule(e.min_start_goal_dist() >= 0 &&
              e.min_start_goal_dist() < 2.0 * std::sqrt(2.0) * e.arena_size(),
          "env.min_start_goal_dist",
          "in [0, 2*sqrt(2)*env.arena_size) so a start-goal pair exists",
          e.min_start_goal_dist());
-  v.Positive("env.circle_radius", e.circle_radius());
+  v.PositiveAtMost("env.circle_radius", e.circle_radius(), kMaxLength);
   // Circle crossing places starts and goals on the circle with about 1.3 m
-  // between neighbours; beyond that the redraws may never find room.
-  const int max_humans = static_cast<int>(2.0 * M_PI * e.circle_radius() / 1.3);
+  // between neighbours; beyond that the redraws may never find room. (The
+  // radius is clamped first so that the conversion stays in range.)
+  const double circle = std::isnan(e.circle_radius())
+                            ? 0.0
+                            : std::clamp(e.circle_radius(), 0.0, kMaxLength);
+  const int max_humans = static_cast<int>(2.0 * M_PI * circle / 1.3);
   v.InRange("env.human_num", e.human_num(), 0, max_humans);
-  v.NonNegative("env.spawn_noise", e.spawn_noise());
-  v.NonNegative("env.discomfort_dist", e.discomfort_dist());
-  v.Positive("env.goal_tolerance", e.goal_tolerance());
-  v.Positive("env.robot.radius", e.robot().radius());
-  v.Positive("env.robot.v_pref", e.robot().v_pref());
-  v.NonNegative("env.robot.sensor_range", e.robot().sensor_range());
+  v.NonNegativeAtMost("env.spawn_noise", e.spawn_noise(), kMaxLength);
+  v.NonNegativeAtMost("env.discomfort_dist", e.discomfort_dist(), kMaxLength);
+  v.PositiveAtMost("env.goal_tolerance", e.goal_tolerance(), kMaxLength);
+  v.PositiveAtMost("env.robot.radius", e.robot().radius(), kMaxRadius);
+  v.PositiveAtMost("env.robot.v_pref", e.robot().v_pref(), kMaxSpeed);
+  v.NonNegativeAtMost("env.robot.sensor_range", e.robot().sensor_range(), kMaxLength);
   const v1::HumanConfig& h = e.humans();
-  v.Positive("env.humans.radius", h.radius());
-  v.Positive("env.humans.v_pref", h.v_pref());
-  v.Positive("env.humans.radius_min", h.radius_min());
-  v.Rule(h.radius_max() >= h.radius_min(), "env.humans.radius_max",
-         ">= env.humans.radius_min", h.radius_max());
-  v.Positive("env.humans.v_pref_min", h.v_pref_min());
-  v.Rule(h.v_pref_max() >= h.v_pref_min(), "env.humans.v_pref_max",
-         ">= env.humans.v_pref_min", h.v_pref_max());
-  v.Positive("env.humans.neighbor_dist", h.neighbor_dist());
-  v.Positive("env.humans.neighbor_dist_min", h.neighbor_dist_min());
-  v.Rule(h.neighbor_dist_max() >= h.neighbor_dist_min(),
-         "env.humans.neighbor_dist_max", ">= env.humans.neighbor_dist_min",
+  v.PositiveAtMost("env.humans.radius", h.radius(), kMaxRadius);
+  v.PositiveAtMost("env.humans.v_pref", h.v_pref(), kMaxSpeed);
+  v.PositiveAtMost("env.humans.radius_min", h.radius_min(), kMaxRadius);
+  v.Rule(h.radius_max() >= h.radius_min() && h.radius_max() <= kMaxRadius,
+         "env.humans.radius_max", absl::StrCat("in [env.humans.radius_min, ", kMaxRadius, "]"),
+         h.radius_max());
+  v.PositiveAtMost("env.humans.v_pref_min", h.v_pref_min(), kMaxSpeed);
+  v.Rule(h.v_pref_max() >= h.v_pref_min() && h.v_pref_max() <= kMaxSpeed,
+         "env.humans.v_pref_max", absl::StrCat("in [env.humans.v_pref_min, ", kMaxSpeed, "]"),
+         h.v_pref_max());
+  v.PositiveAtMost("env.humans.neighbor_dist", h.neighbor_dist(), kMaxLength);
+  v.PositiveAtMost("env.humans.neighbor_dist_min", h.neighbor_dist_min(), kMaxLength);
+  v.Rule(h.neighbor_dist_max() >= h.neighbor_dist_min() && h.neighbor_dist_max() <= kMaxLength,
+         "env.humans.neighbor_dist_max",
+         absl::StrCat("in [env.humans.neighbor_dist_min, ", kMaxLength, "]"),
          h.neighbor_dist_max());
-  v.Positive("env.humans.time_horizon", h.time_horizon());
-  v.NonNegative("env.humans.safety_space", h.safety_space());
-  v.Positive("env.humans.others_max_speed", h.others_max_speed());
+  v.PositiveAtMost("env.humans.time_horizon", h.time_horizon(), kMaxTimeLimit);
+  v.NonNegativeAtMost("env.humans.safety_space", h.safety_space(), kMaxRadius);
+  v.PositiveAtMost("env.humans.others_max_speed", h.others_max_speed(), kMaxSpeed);
 
   const v1::RewardConfig& r = c.reward();
   v.OneOf("reward.kind", r.kind(), {"crowdnav", "tgrf", "adaptive"});
-  v.Finite("reward.success_reward", r.success_reward());
-  v.Finite("reward.timeout_reward", r.timeout_reward());
-  v.NonNegative("reward.pred_radius", r.pred_radius());
-  v.NonPositive("reward.crowdnav.collision_penalty", r.crowdnav().collision_penalty());
-  v.NonNegative("reward.crowdnav.danger_dist", r.crowdnav().danger_dist());
-  v.NonNegative("reward.crowdnav.danger_penalty_factor",
-                r.crowdnav().danger_penalty_factor());
-  v.NonNegative("reward.crowdnav.potential_factor", r.crowdnav().potential_factor());
-  v.NonPositive("reward.crowdnav.pred_penalty", r.crowdnav().pred_penalty());
-  v.NonPositive("reward.tgrf.collision_penalty", r.tgrf().collision_penalty());
-  v.NonNegative("reward.tgrf.intensity", r.tgrf().intensity());
-  v.Finite("reward.tgrf.mu", r.tgrf().mu());
-  v.Positive("reward.tgrf.sigma", r.tgrf().sigma());
-  v.NonNegative("reward.tgrf.zone", r.tgrf().zone());
-  v.NonNegative("reward.tgrf.potential_factor", r.tgrf().potential_factor());
-  v.NonPositive("reward.tgrf.pred_penalty", r.tgrf().pred_penalty());
+  v.Magnitude("reward.success_reward", r.success_reward(), kMaxRewardScale);
+  v.Magnitude("reward.timeout_reward", r.timeout_reward(), kMaxRewardScale);
+  v.NonNegativeAtMost("reward.pred_radius", r.pred_radius(), kMaxRewardScale);
+  v.NonPositiveAtLeast("reward.crowdnav.collision_penalty", r.crowdnav().collision_penalty(),
+                       -kMaxRewardScale);
+  v.NonNegativeAtMost("reward.crowdnav.danger_dist", r.crowdnav().danger_dist(), kMaxRewardScale);
+  v.NonNegativeAtMost("reward.crowdnav.danger_penalty_factor", r.crowdnav().danger_penalty_factor(),
+                      kMaxRewardScale);
+  v.NonNegativeAtMost("reward.crowdnav.potential_factor", r.crowdnav().potential_factor(),
+                      kMaxRewardScale);
+  v.NonPositiveAtLeast("reward.crowdnav.pred_penalty", r.crowdnav().pred_penalty(),
+                       -kMaxRewardScale);
+  v.NonPositiveAtLeast("reward.tgrf.collision_penalty", r.tgrf().collision_penalty(),
+                       -kMaxRewardScale);
+  v.NonNegativeAtMost("reward.tgrf.intensity", r.tgrf().intensity(), kMaxRewardScale);
+  v.Magnitude("reward.tgrf.mu", r.tgrf().mu(), kMaxRewardScale);
+  v.PositiveAtMost("reward.tgrf.sigma", r.tgrf().sigma(), kMaxRewardScale);
+  v.NonNegativeAtMost("reward.tgrf.zone", r.tgrf().zone(), kMaxRewardScale);
+  v.NonNegativeAtMost("reward.tgrf.potential_factor", r.tgrf().potential_factor(), kMaxRewardScale);
+  v.NonPositiveAtLeast("reward.tgrf.pred_penalty", r.tgrf().pred_penalty(), -kMaxRewardScale);
   const v1::AdaptiveReward& a = r.adaptive();
-  v.Positive("reward.adaptive.sigma", a.sigma());
-  v.NonNegative("reward.adaptive.decay_rate", a.decay_rate());
-  v.NonPositive("reward.adaptive.collision_scale", a.collision_scale());
-  v.NonNegative("reward.adaptive.disc_weight", a.disc_weight());
-  v.NonNegative("reward.adaptive.zone", a.zone());
-  v.NonNegative("reward.adaptive.potential_factor", a.potential_factor());
+  v.PositiveAtMost("reward.adaptive.sigma", a.sigma(), kMaxRewardScale);
+  v.NonNegativeAtMost("reward.adaptive.decay_rate", a.decay_rate(), kMaxRewardScale);
+  v.NonPositiveAtLeast("reward.adaptive.collision_scale", a.collision_scale(), -kMaxRewardScale);
+  v.NonNegativeAtMost("reward.adaptive.disc_weight", a.disc_weight(), kMaxRewardScale);
+  v.NonNegativeAtMost("reward.adaptive.zone", a.zone(), kMaxRewardScale);
+  v.NonNegativeAtMost("reward.adaptive.potential_factor", a.potential_factor(), kMaxRewardScale);
   v.OneOf("reward.adaptive.pred_mode", a.pred_mode(), {"equation", "crowdnav"});
-  v.NonPositive("reward.adaptive.crowdnav_pred_penalty", a.crowdnav_pred_penalty());
-  v.NonPositive("reward.adaptive.collision_floor", a.collision_floor());
+  v.NonPositiveAtLeast("reward.adaptive.crowdnav_pred_penalty", a.crowdnav_pred_penalty(),
+                       -kMaxRewardScale);
+  v.NonPositiveAtLeast("reward.adaptive.collision_floor", a.collision_floor(), -kMaxRewardScale);
 
   const v1::EvalConfig& ev = c.eval();
   v.InRange("eval.cases", ev.cases(), 1, 1000);
@@ -281,21 +319,24 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
            p.minibatches());
   }
   v.InRange("ppo.clip_param", p.clip_param(), 0, 1);
-  v.NonNegative("ppo.value_loss_coef", p.value_loss_coef());
-  v.NonNegative("ppo.entropy_coef", p.entropy_coef());
-  v.Positive("ppo.max_grad_norm", p.max_grad_norm());
+  v.NonNegativeAtMost("ppo.value_loss_coef", p.value_loss_coef(), 1e3);
+  v.NonNegativeAtMost("ppo.entropy_coef", p.entropy_coef(), 1e3);
+  v.PositiveAtMost("ppo.max_grad_norm", p.max_grad_norm(), 1e6);
   v.InRange("ppo.gamma", p.gamma(), 0, 1);
   v.InRange("ppo.gae_lambda", p.gae_lambda(), 0, 1);
-  v.Positive("ppo.lr", p.lr());
-  v.Positive("ppo.adam_eps", p.adam_eps());
-  v.Rule(p.max_ratio() > 1, "ppo.max_ratio", "> 1", p.max_ratio());
-  v.Rule(p.total_env_steps() > 0, "ppo.total_env_steps", "> 0",
-         static_cast<double>(p.total_env_steps()));
-  if (p.return_scaling()) v.Positive("ppo.return_scaling_clip", p.return_scaling_clip());
+  v.PositiveAtMost("ppo.lr", p.lr(), 1);
+  v.PositiveAtMost("ppo.adam_eps", p.adam_eps(), 1);
+  v.Rule(p.max_ratio() > 1 && p.max_ratio() <= 1e6, "ppo.max_ratio", "in (1, 1e6]",
+         p.max_ratio());
+  v.Rule(p.total_env_steps() > 0 && p.total_env_steps() <= kMaxEnvSteps, "ppo.total_env_steps",
+         absl::StrCat("in (0, ", kMaxEnvSteps, "]"), static_cast<double>(p.total_env_steps()));
+  if (p.return_scaling()) {
+    v.PositiveAtMost("ppo.return_scaling_clip", p.return_scaling_clip(), 1e6);
+  }
   v.InRange("ppo.update_threads", p.update_threads(), 0, 64);
   v.InRange("checkpoint.keep_last", c.checkpoint().keep_last(), 1, 1000);
-  v.NonNegative("checkpoint.every_updates", c.checkpoint().every_updates());
-  v.NonNegative("checkpoint.every_seconds", c.checkpoint().every_seconds());
+  v.NonNegativeAtMost("checkpoint.every_updates", c.checkpoint().every_updates(), 1e9);
+  v.NonNegativeAtMost("checkpoint.every_seconds", c.checkpoint().every_seconds(), kMaxSeconds);
   v.InRange("checkpoint.best_window", c.checkpoint().best_window(), 0, 100000);
   const v1::DistributedConfig& d = c.distributed();
   v.OneOf("distributed.mode", d.mode(), {"sync", "async"});
@@ -305,10 +346,12 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.InRange("distributed.credits", d.credits(), 1, 1000);
   v.InRange("distributed.max_message_bytes", static_cast<double>(d.max_message_bytes()),
             1 << 20, 2147483647.0);
-  v.Positive("distributed.reconnect_initial_s", d.reconnect_initial_s());
-  v.Rule(d.reconnect_max_s() >= d.reconnect_initial_s(), "distributed.reconnect_max_s",
-         ">= distributed.reconnect_initial_s", d.reconnect_max_s());
-  v.Positive("distributed.rpc_timeout_s", d.rpc_timeout_s());
+  v.PositiveAtMost("distributed.reconnect_initial_s", d.reconnect_initial_s(), kMaxSeconds);
+  v.Rule(d.reconnect_max_s() >= d.reconnect_initial_s() && d.reconnect_max_s() <= kMaxSeconds,
+         "distributed.reconnect_max_s",
+         absl::StrCat("in [distributed.reconnect_initial_s, ", kMaxSeconds, "]"),
+         d.reconnect_max_s());
+  v.PositiveAtMost("distributed.rpc_timeout_s", d.rpc_timeout_s(), kMaxSeconds);
   return v.status();
 }
 

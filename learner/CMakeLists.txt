@@ -13,4 +13,4 @@ add_library(crowdrl::learner ALIAS crowdrl_learner)
 target_include_directories(crowdrl_learner PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_learner
   PUBLIC crowdrl_learner_service crowdrl_policy crowdrl_env crowdrl_common torch
-  PRIVATE absl::str_format crowdrl_warnings)
+  PRIVATE absl::str_format absl::strings crowdrl_warnings)

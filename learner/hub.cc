@@ -1,5 +1,6 @@
 #include "learner/hub.h"
 
+#include <random>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -49,11 +50,8 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
   const auto previous = lease_of_actor_.find(request.actor_id());
   if (previous != lease_of_actor_.end()) {
     const auto it = leases_.find(previous->second);
-    if (it != leases_.end()) {
-      used_slots_.erase(it->second.slot);
-      leases_.erase(it);
-    }
-    lease_of_actor_.erase(previous);
+    if (it != leases_.end()) ReleaseLease(it);
+    lease_of_actor_.erase(request.actor_id());
   }
   const uint64_t stream = leases_issued_;
   if (options_.persist_leases) {
@@ -67,8 +65,16 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
   int slot = 0;
   while (used_slots_.count(slot) != 0) ++slot;
   used_slots_.insert(slot);
-  const uint64_t lease_id = stream + 1;
-  leases_[lease_id] = Lease{request.actor_id(), slot, num_envs};
+  // 64 bits from the OS (getrandom): a stream can only act for a lease whose
+  // id it was told, and no id says anything about another.
+  uint64_t lease_id = 0;
+  {
+    std::random_device random;
+    while (lease_id == 0 || leases_.count(lease_id) != 0) {
+      lease_id = (static_cast<uint64_t>(random()) << 32) ^ static_cast<uint64_t>(random());
+    }
+  }
+  leases_[lease_id] = Lease{request.actor_id(), slot, num_envs, 0};
   lease_of_actor_[request.actor_id()] = lease_id;
   counters_.leases_granted += 1;
   counters_.live_leases = static_cast<int>(leases_.size());
@@ -83,27 +89,52 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
   return lease;
 }
 
-void LearnerHub::StreamOpened() {
+uint64_t LearnerHub::StreamOpened(uint64_t lease_id) {
   std::lock_guard<std::mutex> lock(mu_);
   counters_.open_streams += 1;
+  const uint64_t stream_id = ++next_stream_id_;
+  const auto it = leases_.find(lease_id);
+  if (it != leases_.end()) Bind(lease_id, it->second, stream_id);
+  return stream_id;
 }
 
-void LearnerHub::StreamClosed(uint64_t lease_id) {
-  std::lock_guard<std::mutex> lock(mu_);
-  counters_.open_streams -= 1;
-  const auto it = leases_.find(lease_id);
-  if (it == leases_.end()) return;
+bool LearnerHub::Bind(uint64_t lease_id, Lease& lease, uint64_t stream_id) {
+  if (lease.stream == 0 && lease_of_stream_.count(stream_id) == 0) {
+    lease.stream = stream_id;
+    lease_of_stream_[stream_id] = lease_id;
+    counters_.bound_streams = static_cast<int>(lease_of_stream_.size());
+  }
+  return lease.stream == stream_id;
+}
+
+void LearnerHub::ReleaseLease(std::map<uint64_t, Lease>::iterator it) {
   used_slots_.erase(it->second.slot);
+  if (it->second.stream != 0) lease_of_stream_.erase(it->second.stream);
   const auto by_actor = lease_of_actor_.find(it->second.actor_id);
-  if (by_actor != lease_of_actor_.end() && by_actor->second == lease_id) {
+  if (by_actor != lease_of_actor_.end() && by_actor->second == it->first) {
     lease_of_actor_.erase(by_actor);
   }
   leases_.erase(it);
   counters_.live_leases = static_cast<int>(leases_.size());
+  counters_.bound_streams = static_cast<int>(lease_of_stream_.size());
+}
+
+void LearnerHub::StreamClosed(uint64_t stream_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.open_streams -= 1;
+  const auto held = lease_of_stream_.find(stream_id);
+  if (held == lease_of_stream_.end()) return;
+  const auto it = leases_.find(held->second);
+  if (it != leases_.end()) {
+    ReleaseLease(it);
+  } else {
+    lease_of_stream_.erase(held);
+    counters_.bound_streams = static_cast<int>(lease_of_stream_.size());
+  }
 }
 
 absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
-                                std::shared_ptr<AckSink> sink) {
+                                std::shared_ptr<AckSink> sink, uint64_t stream_id) {
   // Tensor checks need the lease's K but not the lock; look the lease up first.
   Lease lease;
   {
@@ -117,6 +148,11 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
     if (it == leases_.end()) {
       return Reject(absl::InvalidArgumentError(
           absl::StrCat("unknown_lease: lease ", chunk.lease_id(), " is not live")));
+    }
+    if (!Bind(it->first, it->second, stream_id)) {
+      return Reject(absl::InvalidArgumentError(
+          absl::StrCat("wrong_stream: lease ", chunk.lease_id(),
+                       " is held by another stream, or this stream holds another lease")));
     }
     lease = it->second;
   }
@@ -147,6 +183,13 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   if (last != last_sequence_.end() && chunk.sequence() <= last->second) {
     return Reject(absl::AlreadyExistsError(absl::StrCat(
         "duplicate_sequence: sequence ", chunk.sequence(), " after ", last->second)));
+  }
+  const int64_t max_jump = options_.config.distributed().credits() + kSequenceJumpMargin;
+  if (chunk.sequence() < 0 ||
+      (last != last_sequence_.end() && chunk.sequence() - last->second > max_jump)) {
+    return Reject(absl::InvalidArgumentError(absl::StrCat(
+        "sequence_jump: sequence ", chunk.sequence(), " after ",
+        last != last_sequence_.end() ? last->second : -1, " (at most ", max_jump, " ahead)")));
   }
   if (queue_.size() >= static_cast<size_t>(options_.config.distributed().queue_capacity())) {
     return Reject(absl::ResourceExhaustedError(absl::StrCat(

@@ -28,6 +28,12 @@
 
 namespace crowdrl::learner {
 
+// How far past the highest sequence queued from an actor its next chunk may
+// be: the credits it may have in flight plus a margin for chunks it gave up
+// on. A larger jump is refused "sequence_jump" (it would lock the actor's
+// later chunks out as duplicates).
+inline constexpr int64_t kSequenceJumpMargin = 1024;
+
 // Where the acknowledgements of one trajectory stream go. Send() after the
 // stream has ended is a no-op.
 class AckSink {
@@ -68,6 +74,7 @@ struct HubCounters {
   // Calls refused UNAUTHENTICATED, by reason (common/security.h).
   std::map<std::string, int64_t> unauthenticated_by_reason;
   int open_streams = 0;             // trajectory streams now connected
+  int bound_streams = 0;            // of them, the ones holding a live lease (actors)
   int live_leases = 0;
 };
 
@@ -87,20 +94,27 @@ class LearnerHub {
   explicit LearnerHub(HubOptions options);
 
   // --- gRPC side -----------------------------------------------------------
-  // A new lease: the lowest free slot, the next seed stream; a previous lease
-  // of the same actor_id is revoked. FAILED_PRECONDITION once training is
-  // done, INVALID_ARGUMENT for a bad request.
+  // A new lease: the lowest free slot, the next seed stream, and a lease id
+  // drawn from the OS's random source (unguessable: the id is what lets a
+  // stream speak for the lease); a previous lease of the same actor_id is
+  // revoked. FAILED_PRECONDITION once training is done, INVALID_ARGUMENT for
+  // a bad request.
   absl::StatusOr<v1::Lease> Register(const v1::RegisterRequest& request);
-  void StreamOpened();
-  // The stream of `lease_id` ended (0 if it never sent a chunk): its lease is
-  // released and the slot becomes free.
-  void StreamClosed(uint64_t lease_id);
-  // Validates the chunk (lease, slot, version, sequence, tensors). OK: queued
-  // for the learner loop, which acknowledges it. Otherwise the status to
-  // acknowledge with at once (INVALID_ARGUMENT malformed or unknown lease,
-  // ALREADY_EXISTS duplicate sequence, RESOURCE_EXHAUSTED queue full,
-  // FAILED_PRECONDITION training done); the reason is counted.
-  absl::Status Submit(v1::TrajectoryChunk chunk, int64_t bytes, std::shared_ptr<AckSink> sink);
+  // A trajectory stream opened, naming `lease_id` in its metadata (0: none).
+  // Returns the stream's id. A live lease not yet held by a stream is bound
+  // to this one; a lease and a stream are bound one to one, for good.
+  uint64_t StreamOpened(uint64_t lease_id);
+  // The stream ended: the lease bound to it (if any) is released and its
+  // slot becomes free. A stream never releases a lease it does not hold.
+  void StreamClosed(uint64_t stream_id);
+  // Validates the chunk arriving on stream `stream_id` (lease and its stream,
+  // slot, version, sequence, tensors). OK: queued for the learner loop, which
+  // acknowledges it. Otherwise the status to acknowledge with at once
+  // (INVALID_ARGUMENT malformed, unknown lease, a lease of another stream or
+  // a sequence jump; ALREADY_EXISTS duplicate sequence; RESOURCE_EXHAUSTED
+  // queue full; FAILED_PRECONDITION training done); the reason is counted.
+  absl::Status Submit(v1::TrajectoryChunk chunk, int64_t bytes, std::shared_ptr<AckSink> sink,
+                      uint64_t stream_id);
   // A call refused for its credentials (counted only).
   void CountUnauthenticated(const std::string& reason);
   void AddWatcher(WeightsWatcher* watcher);
@@ -132,8 +146,13 @@ class LearnerHub {
     std::string actor_id;
     int slot = 0;
     int num_envs = 0;
+    uint64_t stream = 0;  // the stream holding it; 0 until one does
   };
   absl::Status Reject(const absl::Status& status);  // counts; needs mu_
+  void ReleaseLease(std::map<uint64_t, Lease>::iterator it);  // needs mu_
+  // Binds the lease to the stream if neither is bound yet; true if they are
+  // bound to each other afterwards. Needs mu_.
+  bool Bind(uint64_t lease_id, Lease& lease, uint64_t stream_id);
 
   const HubOptions options_;
   mutable std::mutex mu_;
@@ -141,7 +160,11 @@ class LearnerHub {
   std::deque<QueuedChunk> queue_;
   std::map<uint64_t, Lease> leases_;               // live leases by id
   std::map<std::string, uint64_t> lease_of_actor_;  // actor_id -> live lease id
-  std::map<std::string, int64_t> last_sequence_;   // actor_id -> highest sequence queued
+  // actor_id -> highest sequence queued from the stream holding its lease
+  // (kept across its leases, so that a re-sent chunk is recognised).
+  std::map<std::string, int64_t> last_sequence_;
+  std::map<uint64_t, uint64_t> lease_of_stream_;  // stream id -> the lease it holds
+  uint64_t next_stream_id_ = 0;
   std::set<int> used_slots_;
   std::set<WeightsWatcher*> watchers_;
   std::shared_ptr<const PublishedWeights> current_;

@@ -91,8 +91,30 @@ absl::Status TruncateCurves(const std::string& path, int64_t updates) {
   return WriteFileAtomically(path, kept);
 }
 
+// A number as curves.csv writes it: "nan", "inf" and "-inf" as such, so that
+// a diverging run shows; an empty cell is reserved for "undefined" (Opt).
 std::string Num(double v) {
-  return std::isfinite(v) ? absl::StrFormat("%.9g", v) : std::string();
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return absl::StrFormat("%.9g", v);
+}
+std::string Opt(bool defined, double v) { return defined ? Num(v) : std::string(); }
+
+// Outcome counts and summed return of some episodes. Kinds outside the enum
+// never get here (chunk validation refuses them) and would count as nothing.
+struct OutcomeCounts {
+  double reach_goal = 0, collision = 0, timeout = 0, returns = 0;
+};
+template <typename Episodes>
+OutcomeCounts CountOutcomes(const Episodes& episodes) {
+  OutcomeCounts c;
+  for (const v1::EpisodeOutcome& e : episodes) {
+    c.returns += e.episode_return();
+    if (e.kind() == v1::EpisodeOutcome::KIND_REACH_GOAL) c.reach_goal += 1;
+    if (e.kind() == v1::EpisodeOutcome::KIND_COLLISION) c.collision += 1;
+    if (e.kind() == v1::EpisodeOutcome::KIND_TIMEOUT) c.timeout += 1;
+  }
+  return c;
 }
 
 std::string BestPath(const std::string& run_dir) { return CheckpointDir(run_dir) + "/best.pt"; }
@@ -360,6 +382,20 @@ absl::Status Learner::Update() {
   const RolloutBatch batch = policy::ConcatEnvs(batches);
   ppo_.SetLearningRate(ppo_.LearningRate(counters_.env_steps));
   const PpoStats stats = ppo_.Update(batch);
+  if (stats.skipped) {
+    // Nothing of this batch is trained on, nor its episodes counted; the
+    // unchanged weights go out under a new version so sync actors move on.
+    dropped_["non_finite_update"] += chunks;
+    std::fprintf(stderr,
+                 "crowdrl learner: ERROR: update %lld skipped, its %d chunks discarded: %s; "
+                 "weights unchanged (chunks_dropped_total{reason=\"non_finite_update\"})\n",
+                 static_cast<long long>(counters_.updates + 1), chunks, stats.skip_reason.c_str());
+    counters_.policy_version += 1;
+    version_high_ = counters_.policy_version;
+    Publish();
+    SyncMetrics();
+    return WriteState();
+  }
   counters_.updates += 1;
   counters_.env_steps += batch.steps() * batch.envs();
   counters_.policy_version += 1;
@@ -383,19 +419,14 @@ absl::Status Learner::Update() {
   p.wall_s = SecondsSince(start_);
   p.env_steps_per_s = (counters_.env_steps - start_env_steps_) / std::max(1e-9, p.wall_s);
   // Outcome rates and mean return of the last kRecentEpisodes episodes.
-  double returns = 0.0;
-  int recent_outcomes[4] = {0, 0, 0, 0};
-  for (const v1::EpisodeOutcome& e : recent_) {
-    returns += e.episode_return();
-    recent_outcomes[e.kind()] += 1;
-  }
+  const OutcomeCounts recent_outcomes = CountOutcomes(recent_);
   const double recent_n = std::max<double>(1.0, static_cast<double>(recent_.size()));
   p.recent_episodes = static_cast<int64_t>(recent_.size());
-  p.recent_return = returns / recent_n;
-  p.recent_success = recent_outcomes[v1::EpisodeOutcome::KIND_REACH_GOAL] / recent_n;
+  p.recent_return = recent_outcomes.returns / recent_n;
+  p.recent_success = recent_outcomes.reach_goal / recent_n;
   p.chunks_used = chunks_used_;
   p.dropped_by_reason = dropped_;
-  p.connected_actors = hub_->counters().open_streams;
+  p.connected_actors = hub_->counters().bound_streams;
   p.last = stats;
   {
     std::lock_guard<std::mutex> lock(progress_mu_);
@@ -417,8 +448,8 @@ absl::Status Learner::Update() {
     m.lags = std::move(lags);
     m.episodes = std::move(episodes);
     m.success_rate = p.recent_success;
-    m.collision_rate = recent_outcomes[v1::EpisodeOutcome::KIND_COLLISION] / recent_n;
-    m.timeout_rate = recent_outcomes[v1::EpisodeOutcome::KIND_TIMEOUT] / recent_n;
+    m.collision_rate = recent_outcomes.collision / recent_n;
+    m.timeout_rate = recent_outcomes.timeout / recent_n;
     metrics_->OnUpdate(m);
     SyncMetrics();
   }
@@ -428,14 +459,8 @@ absl::Status Learner::Update() {
 
 absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::EpisodeOutcome>& eps,
                                   double mean_lag, int chunks) {
-  int outcomes[4] = {0, 0, 0, 0};
-  double returns = 0.0;
-  for (const v1::EpisodeOutcome& e : eps) {
-    outcomes[e.kind()] += 1;
-    returns += e.episode_return();
-  }
+  const OutcomeCounts outcomes = CountOutcomes(eps);
   const double n = static_cast<double>(eps.size());
-  const double nan = std::nan("");
   int64_t dropped = 0;
   for (const auto& [reason, count] : dropped_) dropped += count;
   const double wall = SecondsSince(start_);
@@ -445,10 +470,9 @@ absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::Episo
       Num(s.policy_loss), ",", Num(s.value_loss), ",", Num(s.entropy), ",", Num(s.approx_kl),
       ",", Num(s.clip_fraction), ",", Num(s.grad_norm), ",", Num(s.explained_variance), ",",
       Num(s.lr), ",", Num(s.update_seconds), ",", chunks, ",", Num(mean_lag), ",", eps.size(),
-      ",", Num(n > 0 ? returns / n : nan), ",",
-      Num(n > 0 ? outcomes[v1::EpisodeOutcome::KIND_REACH_GOAL] / n : nan), ",",
-      Num(n > 0 ? outcomes[v1::EpisodeOutcome::KIND_COLLISION] / n : nan), ",",
-      Num(n > 0 ? outcomes[v1::EpisodeOutcome::KIND_TIMEOUT] / n : nan), ",", dropped, "\n");
+      ",", Opt(n > 0, outcomes.returns / n), ",", Opt(n > 0, outcomes.reach_goal / n), ",",
+      Opt(n > 0, outcomes.collision / n), ",", Opt(n > 0, outcomes.timeout / n), ",", dropped,
+      "\n");
   const std::string path = CurvesPath(options_.run_dir);
   std::FILE* f = std::fopen(path.c_str(), "a");
   if (f == nullptr) return absl::InternalError(absl::StrCat("cannot append to ", path));

@@ -126,7 +126,7 @@ void LearnerMetrics::Sync(const HubCounters& hub, size_t queue_depth,
     add(*it->second, count, &seen_unauthenticated_[reason]);
   }
   queue_depth_.Set(static_cast<double>(queue_depth));
-  connected_actors_.Set(hub.open_streams);
+  connected_actors_.Set(hub.bound_streams);
   checkpoint_age_.Set(checkpoint_age_s);
 }
 

@@ -1,5 +1,7 @@
 #include "learner/local_trainer.h"
 
+#include <cstdio>
+
 #include "common/config.h"
 #include "env/seeds.h"
 #include "policy/policy.h"
@@ -44,8 +46,13 @@ PpoStats LocalTrainer::Iterate() {
   RolloutBatch batch = Collect();
   ppo_.ScaleRewards(&batch, /*stream=*/0);
   const PpoStats stats = ppo_.Update(batch);
+  counters_.env_steps += batch.steps() * batch.envs();  // spent either way: the budget ends
+  if (stats.skipped) {
+    std::fprintf(stderr, "crowdrl: ERROR: update skipped, weights unchanged: %s\n",
+                 stats.skip_reason.c_str());
+    return stats;
+  }
   counters_.updates += 1;
-  counters_.env_steps += batch.steps() * batch.envs();
   counters_.policy_version += 1;
   return stats;
 }

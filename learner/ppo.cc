@@ -6,10 +6,13 @@
 #include <ATen/record_function.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <exception>
 #include <thread>
 #include <vector>
+
+#include "absl/strings/str_cat.h"
 
 namespace crowdrl::learner {
 namespace {
@@ -95,7 +98,10 @@ LossTerms ComputePpoLoss(const torch::Tensor& log_probs, const torch::Tensor& ol
                          const torch::Tensor& entropy, const v1::PpoConfig& c) {
   LossTerms l;
   const torch::Tensor log_ratio = log_probs - old_log_probs;
-  const torch::Tensor ratio = torch::exp(log_ratio).clamp_max(c.max_ratio());
+  // min(exp(x), max_ratio) as exp(min(x, log max_ratio)): the same value, but
+  // a huge x (a behaviour log-probability far off) can no longer overflow
+  // exp to inf, whose gradient times the clamp's zero would be NaN.
+  const torch::Tensor ratio = torch::exp(log_ratio.clamp_max(std::log(c.max_ratio())));
   const torch::Tensor surr1 = ratio * advantages;
   const torch::Tensor surr2 =
       torch::clamp(ratio, 1.0 - c.clip_param(), 1.0 + c.clip_param()) * advantages;
@@ -111,8 +117,10 @@ LossTerms ComputePpoLoss(const torch::Tensor& log_probs, const torch::Tensor& ol
   l.entropy = entropy.mean();
   l.total = c.value_loss_coef() * l.value_loss + l.policy_loss - c.entropy_coef() * l.entropy;
   torch::NoGradGuard no_grad;
-  const torch::Tensor raw_ratio = torch::exp(log_ratio);
-  l.approx_kl = ((raw_ratio - 1.0) - log_ratio).mean();
+  // Diagnostics only; clamped so that they stay finite (exp(80) ~ 5.5e34).
+  const torch::Tensor bounded = log_ratio.clamp(-80.0, 80.0);
+  const torch::Tensor raw_ratio = torch::exp(bounded);
+  l.approx_kl = ((raw_ratio - 1.0) - bounded).mean();
   l.clip_fraction = ((raw_ratio - 1.0).abs() > c.clip_param()).to(torch::kFloat32).mean();
   return l;
 }
@@ -156,8 +164,51 @@ void PpoLearner::SetLearningRate(double lr) {
   }
 }
 
+PpoLearner::Snapshot PpoLearner::TakeSnapshot() {
+  torch::NoGradGuard no_grad;
+  Snapshot s;
+  auto& state = optimizer_->state();
+  for (const torch::Tensor& p : net_->parameters()) {
+    s.params.push_back(p.detach().clone());
+    Snapshot::Moments m;
+    const auto it = state.find(c10::guts::to_string(p.unsafeGetTensorImpl()));
+    if (it != state.end()) {
+      const auto& adam = static_cast<const torch::optim::AdamParamState&>(*it->second);
+      m.present = true;
+      m.step = adam.step();
+      m.exp_avg = adam.exp_avg().clone();
+      m.exp_avg_sq = adam.exp_avg_sq().clone();
+    }
+    s.moments.push_back(std::move(m));
+  }
+  return s;
+}
+
+void PpoLearner::Restore(const Snapshot& s) {
+  torch::NoGradGuard no_grad;
+  auto& state = optimizer_->state();
+  const std::vector<torch::Tensor> params = net_->parameters();
+  for (size_t i = 0; i < params.size(); ++i) {
+    params[i].copy_(s.params[i]);
+    if (params[i].grad().defined()) params[i].mutable_grad().zero_();
+    const std::string key = c10::guts::to_string(params[i].unsafeGetTensorImpl());
+    const Snapshot::Moments& m = s.moments[i];
+    if (!m.present) {
+      state.erase(key);
+      continue;
+    }
+    auto& adam = static_cast<torch::optim::AdamParamState&>(*state.at(key));
+    adam.step(m.step);
+    adam.exp_avg().copy_(m.exp_avg);
+    adam.exp_avg_sq().copy_(m.exp_avg_sq);
+  }
+}
+
 PpoStats PpoLearner::Update(const RolloutBatch& batch) {
   const auto start = std::chrono::steady_clock::now();
+  // Weights and Adam state before the update, to undo it if it goes
+  // non-finite (a copy of ~3x the parameters: ~2 MB for lite).
+  const Snapshot before = TakeSnapshot();
   const int64_t steps = batch.steps();
   const int64_t envs = batch.envs();
   net_->train();
@@ -215,6 +266,8 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
       for (const std::exception_ptr& e : errors) {
         if (e) std::rethrow_exception(e);
       }
+      double minibatch_loss = 0.0;
+      for (const ShardLoss& l : losses) minibatch_loss += l.policy_loss + l.value_loss + l.entropy;
       double grad_norm = 0.0;
       {
         RECORD_USER_SCOPE("ppo.optimizer");
@@ -235,6 +288,19 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
         }
         grad_norm =
             torch::nn::utils::clip_grad_norm_(net_->parameters(), config_.max_grad_norm());
+        if (!std::isfinite(minibatch_loss) || !std::isfinite(grad_norm)) {
+          Restore(before);
+          PpoStats skipped;
+          skipped.skipped = true;
+          skipped.skip_reason = absl::StrCat("epoch ", epoch, " minibatch ", m, ": loss ",
+                                             minibatch_loss, ", gradient norm ", grad_norm);
+          skipped.lr =
+              static_cast<torch::optim::AdamOptions&>(optimizer_->param_groups()[0].options())
+                  .lr();
+          skipped.update_seconds =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          return skipped;
+        }
         optimizer_->step();
       }
       for (const ShardLoss& l : losses) {

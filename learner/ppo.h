@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <torch/torch.h>
@@ -63,6 +64,10 @@ struct PpoStats {
   double lr = 0.0;
   double samples_per_second = 0.0;  // T * E / update wall time
   double update_seconds = 0.0;
+  // A minibatch's loss or gradient norm was not finite: the update was undone
+  // (weights and Adam's moments as before it) and `skip_reason` says where.
+  bool skipped = false;
+  std::string skip_reason;
 };
 
 // ppo.update_threads as a thread count: the field when > 0, else every core
@@ -80,7 +85,10 @@ class PpoLearner {
   PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uint64_t seed,
              int threads = 1);
 
-  // One update on the batch: epochs x minibatches gradient steps.
+  // One update on the batch: epochs x minibatches gradient steps. All or
+  // nothing: if any minibatch's loss or gradient norm is not finite, the
+  // weights and the optimizer state are restored to what they were before
+  // the update and the stats say `skipped` (weights never become non-finite).
   PpoStats Update(const RolloutBatch& batch);
 
   // Learning rate for a budget fraction already used (linear decay if on).
@@ -107,6 +115,19 @@ class PpoLearner {
   at::Generator generator_;
   std::optional<ReturnScaler> scaler_;
   std::vector<policy::ActorCritic> replicas_;  // threads - 1 copies of net_
+
+  // Deep copies of the weights and of Adam's per-parameter state.
+  struct Snapshot {
+    struct Moments {
+      bool present = false;
+      int64_t step = 0;
+      torch::Tensor exp_avg, exp_avg_sq;
+    };
+    std::vector<torch::Tensor> params;
+    std::vector<Moments> moments;
+  };
+  Snapshot TakeSnapshot();
+  void Restore(const Snapshot& snapshot);
 };
 
 }  // namespace crowdrl::learner

@@ -60,14 +60,13 @@ class TrajectoryStream final
   TrajectoryStream(grpc::CallbackServerContext* context, LearnerHub* hub) : hub_(hub) {
     const auto& metadata = context->client_metadata();
     const auto it = metadata.find(kLeaseMetadataKey);
-    if (it != metadata.end()) {
-      uint64_t id = 0;
-      if (absl::SimpleAtoi(absl::string_view(it->second.data(), it->second.size()), &id)) {
-        lease_id_ = id;
-      }
+    uint64_t lease_id = 0;
+    if (it != metadata.end() &&
+        !absl::SimpleAtoi(absl::string_view(it->second.data(), it->second.size()), &lease_id)) {
+      lease_id = 0;
     }
     channel_ = std::make_shared<AckChannel>(this);
-    hub_->StreamOpened();
+    stream_id_ = hub_->StreamOpened(lease_id);
     StartRead(&incoming_);
   }
 
@@ -80,7 +79,7 @@ class TrajectoryStream final
     v1::TrajectoryChunk chunk;
     chunk.Swap(&incoming_);
     const int64_t sequence = chunk.sequence();
-    const absl::Status status = hub_->Submit(std::move(chunk), bytes, channel_);
+    const absl::Status status = hub_->Submit(std::move(chunk), bytes, channel_, stream_id_);
     if (!status.ok()) {
       v1::ChunkAck ack;
       ack.set_sequence(sequence);
@@ -96,13 +95,13 @@ class TrajectoryStream final
   void OnCancel() override { channel_->Cancelled(); }
   void OnDone() override {
     channel_->Detach();
-    hub_->StreamClosed(lease_id_);
+    hub_->StreamClosed(stream_id_);
     delete this;
   }
 
  private:
   LearnerHub* hub_;
-  uint64_t lease_id_ = 0;
+  uint64_t stream_id_ = 0;  // the hub's name for this stream
   std::shared_ptr<AckChannel> channel_;
   v1::TrajectoryChunk incoming_;
 };

@@ -102,6 +102,10 @@ crowdrl_test(security_test integration
   SOURCES integration/security_test.cc
   LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(security_test crowdrl)
+crowdrl_test(hostile_test integration
+  SOURCES integration/hostile_test.cc
+  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+add_dependencies(hostile_test crowdrl)
 
 add_subdirectory(fuzz)
 

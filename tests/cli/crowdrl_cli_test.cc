@@ -127,7 +127,7 @@ TEST(CrowdrlCliTest, EvalPrintsTableAndWritesJson) {
 TEST(CrowdrlCliTest, BadInputEndsWithMessageAndExitCodeTwo) {
   const CommandResult bad_set = RunCrowdrl({"config", "--set", "reward.adaptive.sigma=-1"});
   EXPECT_EQ(bad_set.exit_code, 2);
-  EXPECT_NE(bad_set.err.find("reward.adaptive.sigma must be > 0, got -1"),
+  EXPECT_NE(bad_set.err.find("reward.adaptive.sigma must be in (0, 1000], got -1"),
             std::string::npos)
       << bad_set.err;
   EXPECT_EQ(RunCrowdrl({"eval", "--robot_policy=teleport"}).exit_code, 2);

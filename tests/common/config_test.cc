@@ -67,7 +67,7 @@ TEST(ConfigTest, RejectsBadValuesNamingFieldRuleAndValue) {
   EXPECT_EQ(LoadRunConfig("", {"reward.adaptive.sigma=-1"}).status().code(),
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(LoadRunConfig("", {"reward.adaptive.sigma=-1"}).status().message(),
-            "reward.adaptive.sigma must be > 0, got -1");
+            "reward.adaptive.sigma must be in (0, 1000], got -1");
   EXPECT_EQ(LoadRunConfig("", {"env.human_num=abc"}).status().code(),
             absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(LoadRunConfig("", {"reward.kind=sparse"}).status().code(),
@@ -83,6 +83,32 @@ TEST(ConfigTest, RejectsBadValuesNamingFieldRuleAndValue) {
   EXPECT_TRUE(LoadRunConfig("", {"env.human_num=41"}).ok());
   EXPECT_EQ(LoadRunConfig("", {"env.time_step=nan"}).status().code(),
             absl::StatusCode::kInvalidArgument);
+}
+
+// Values that would overflow a later conversion are refused with a range
+// that makes sense (they were accepted, or refused with "[0, -2.14748e+09]").
+TEST(ConfigTest, HugeValuesAreRefusedBeforeTheyOverflow) {
+  EXPECT_EQ(LoadRunConfig("", {"distributed.rpc_timeout_s=1e300"}).status().message(),
+            "distributed.rpc_timeout_s must be in (0, 86400], got 1e+300");
+  EXPECT_EQ(LoadRunConfig("", {"env.time_limit=3e9"}).status().message(),
+            "env.time_limit must be in (1, 100000] (timeout at limit - 1), got 3e+09");
+  // Within the limit in seconds but not in steps of 0.05 s; fine in 1 s steps.
+  EXPECT_EQ(LoadRunConfig("", {"env.time_limit=1e5", "env.time_step=0.05"}).status().message(),
+            "env.time_limit must be at most 1e+06 steps of env.time_step, got 100000");
+  EXPECT_TRUE(
+      LoadRunConfig("", {"env.time_limit=1e5", "env.time_step=1", "env.goal_change_period=5"})
+          .ok());
+  EXPECT_EQ(LoadRunConfig("", {"env.circle_radius=1e9"}).status().message(),
+            "env.circle_radius must be in (0, 10000], got 1e+09");
+  EXPECT_EQ(LoadRunConfig("", {"distributed.reconnect_max_s=1e12"}).status().message(),
+            "distributed.reconnect_max_s must be in [distributed.reconnect_initial_s, 86400], "
+            "got 1e+12");
+  EXPECT_EQ(LoadRunConfig("", {"reward.crowdnav.collision_penalty=-1e9"}).status().message(),
+            "reward.crowdnav.collision_penalty must be in [-1000, 0], got -1e+09");
+  EXPECT_EQ(LoadRunConfig("", {"ppo.total_env_steps=9000000000000000000"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"env.robot.v_pref=1e30"}).status().message(),
+            "env.robot.v_pref must be in (0, 100], got 1e+30");
 }
 
 TEST(ConfigTest, EvalFirstSeedDrawsHeldOutCasesBelowTheTrainingSeeds) {
@@ -108,7 +134,7 @@ TEST(ConfigTest, ReturnScalingAndBestWindowAreValidated) {
   EXPECT_EQ(LoadRunConfig("", {"ppo.return_scaling=true", "ppo.return_scaling_clip=0"})
                 .status()
                 .message(),
-            "ppo.return_scaling_clip must be > 0, got 0");
+            "ppo.return_scaling_clip must be in (0, 1e+06], got 0");
   EXPECT_EQ(LoadRunConfig("", {"checkpoint.best_window=-1"}).status().message(),
             "checkpoint.best_window must be in [0, 100000], got -1");
 }

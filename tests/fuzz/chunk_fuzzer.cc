@@ -2,6 +2,7 @@
 // learner: protobuf parsing, the size gate, tensor validation and the hub's
 // full Submit path (lease, slot, version, sequence, queue) must never crash,
 // hang or read out of bounds, and whatever they accept must decode.
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -24,23 +25,33 @@ class NullSink : public crowdrl::learner::AckSink {
   void Send(const crowdrl::v1::ChunkAck&) override {}
 };
 
-LearnerHub& Hub() {
-  static LearnerHub* hub = [] {
+// The hub, its one live lease and the stream holding it.
+struct Fixture {
+  LearnerHub* hub = nullptr;
+  uint64_t lease_id = 0;
+  uint64_t stream = 0;
+};
+
+const Fixture& Hub() {
+  static const Fixture fixture = [] {
     crowdrl::learner::HubOptions o;
     o.config.mutable_ppo()->set_num_steps(static_cast<int32_t>(kSpec.steps));
     o.config.mutable_distributed()->set_envs_per_actor(static_cast<int32_t>(kSpec.envs));
     o.config.mutable_distributed()->set_queue_capacity(4);
     o.config.mutable_distributed()->set_max_message_bytes(1 << 20);
+    o.config.mutable_distributed()->set_credits(2);
     o.obs_dim = kSpec.obs_dim;
     o.gru_hidden = kSpec.gru_hidden;
     o.initial_version = 2;
-    auto* h = new LearnerHub(o);
+    Fixture f;
+    f.hub = new LearnerHub(o);
     crowdrl::v1::RegisterRequest request;
     request.set_actor_id("fuzz");
-    (void)h->Register(request);  // lease 1, slot 0
-    return h;
+    f.lease_id = f.hub->Register(request)->lease_id();  // slot 0
+    f.stream = f.hub->StreamOpened(f.lease_id);
+    return f;
   }();
-  return *hub;
+  return fixture;
 }
 
 }  // namespace
@@ -56,9 +67,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       __builtin_trap();
     }
   }
-  LearnerHub& hub = Hub();
+  const Fixture& f = Hub();
+  // The seeds say lease 1; lease ids are random, so that one stands for the
+  // live lease and every other value for an unknown one.
+  if (chunk.lease_id() == 1) chunk.set_lease_id(f.lease_id);
   auto sink = std::make_shared<NullSink>();
-  (void)hub.Submit(chunk, static_cast<int64_t>(size), sink);
-  (void)hub.Drain();  // keep the queue from filling up
+  (void)f.hub->Submit(chunk, static_cast<int64_t>(size), sink, f.stream);
+  (void)f.hub->Drain();  // keep the queue from filling up
   return 0;
 }

@@ -89,6 +89,36 @@ int main(int argc, char** argv) {
     c.mutable_episodes(0)->set_kind(crowdrl::v1::EpisodeOutcome::KIND_UNSPECIFIED);
     seeds.emplace_back("bad_episode", c);
   }
+  // Wire enums outside the enum (proto3 keeps them) and extreme magnitudes.
+  for (const int kind : {7, 100000, -1}) {
+    TrajectoryChunk c = Good(7);
+    c.mutable_episodes(0)->set_kind(static_cast<crowdrl::v1::EpisodeOutcome::Kind>(kind));
+    seeds.emplace_back("kind_" + std::to_string(kind), c);
+  }
+  const auto spoil = [&](const std::string& name, float value,
+                         crowdrl::v1::Tensor* (TrajectoryChunk::*field)()) {
+    TrajectoryChunk c = Good(8);
+    crowdrl::v1::Tensor* t = (c.*field)();
+    std::vector<float> v = crowdrl::DecodeFloats(*t);
+    v[0] = value;
+    const std::vector<int64_t> shape(t->shape().begin(), t->shape().end());
+    crowdrl::EncodeFloatTensor(v.data(), shape, t);
+    seeds.emplace_back(name, c);
+  };
+  spoil("log_prob_minus_100", -100.0f, &TrajectoryChunk::mutable_log_probs);
+  spoil("value_3e38", 3e38f, &TrajectoryChunk::mutable_values);
+  spoil("observation_1e30", 1e30f, &TrajectoryChunk::mutable_observations);
+  spoil("reward_1e9", 1e9f, &TrajectoryChunk::mutable_rewards);
+  spoil("hidden_2", 2.0f, &TrajectoryChunk::mutable_initial_hidden);
+  {
+    TrajectoryChunk c = Good(9);
+    c.mutable_episodes(0)->set_episode_return(1e300);
+    seeds.emplace_back("episode_return_1e300", c);
+  }
+  {
+    TrajectoryChunk c = Good(int64_t{1} << 62);
+    seeds.emplace_back("sequence_2_62", c);
+  }
   for (const auto& [name, chunk] : seeds) {
     std::ofstream out(dir + "/" + name, std::ios::binary);
     if (!chunk.SerializeToOstream(&out)) {

@@ -2,6 +2,7 @@
 // validation, without gRPC or LibTorch.
 #include "learner/hub.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "common/config.h"
 #include "common/tensor_codec.h"
 #include "env/crowd_env.h"
@@ -51,8 +53,7 @@ TEST(HubTest, LeasesHaveDistinctSlotsAndSeedStreams) {
   EXPECT_EQ(persisted, (std::vector<uint64_t>{6, 7}));
 
   // The slot of a closed stream is reused, its seed stream never.
-  hub.StreamOpened();
-  hub.StreamClosed(a->lease_id());
+  hub.StreamClosed(hub.StreamOpened(a->lease_id()));
   auto c = hub.Register(Request("c"));
   ASSERT_TRUE(c.ok());
   EXPECT_EQ(c->actor_slot(), 0);
@@ -76,15 +77,18 @@ TEST(HubTest, SubmitQueuesValidChunksAndRejectsTheRest) {
   auto lease = hub.Register(Request("a"));
   ASSERT_TRUE(lease.ok());
   auto sink = std::make_shared<RecordingSink>();
-  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 0, 3), 100, sink));
-  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 1, 2), 100, sink));  // older is fine here
+  const uint64_t stream = hub.StreamOpened(0);  // bound by its first chunk
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 0, 3), 100, sink, stream));
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 1, 2), 100, sink, stream));  // older is fine here
   QueuedChunk q;
   ASSERT_TRUE(hub.Pop(&q, std::chrono::milliseconds(10)));
   EXPECT_EQ(q.chunk.sequence(), 0);
   EXPECT_EQ(q.actor_id, "a");
   EXPECT_EQ(q.sink, sink);
 
-  auto code = [&](v1::TrajectoryChunk c) { return hub.Submit(std::move(c), 1, sink).code(); };
+  auto code = [&](v1::TrajectoryChunk c) {
+    return hub.Submit(std::move(c), 1, sink, stream).code();
+  };
   EXPECT_EQ(code(Chunk(o, *lease, 2, 4)), absl::StatusCode::kInvalidArgument);   // future
   EXPECT_EQ(code(Chunk(o, *lease, 1, 3)), absl::StatusCode::kAlreadyExists);     // duplicate
   v1::TrajectoryChunk wrong_slot = Chunk(o, *lease, 2, 3);
@@ -98,8 +102,8 @@ TEST(HubTest, SubmitQueuesValidChunksAndRejectsTheRest) {
   EXPECT_EQ(code(bad), absl::StatusCode::kInvalidArgument);
 
   // Capacity 3: one queued, two more fit, the fourth does not.
-  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 2, 3), 1, sink));
-  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 3, 3), 1, sink));
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 2, 3), 1, sink, stream));
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *lease, 3, 3), 1, sink, stream));
   EXPECT_EQ(code(Chunk(o, *lease, 4, 3)), absl::StatusCode::kResourceExhausted);
   EXPECT_EQ(hub.queue_depth(), 3u);
 
@@ -122,6 +126,53 @@ TEST(HubTest, SubmitQueuesValidChunksAndRejectsTheRest) {
   EXPECT_EQ(hub.Register(Request("b")).status().code(), absl::StatusCode::kFailedPrecondition);
 }
 
+// A lease is bound to the first stream that names it or sends on it; no other
+// stream can send on it or release it (this revoked and locked out actors).
+TEST(HubTest, LeasesAreBoundToOneStreamAndSequencesCannotJump) {
+  const HubOptions o = Options();
+  LearnerHub hub(o);
+  auto victim = hub.Register(Request("victim"));
+  auto other = hub.Register(Request("other"));
+  ASSERT_TRUE(victim.ok() && other.ok());
+  // Random 64-bit ids, not a counter.
+  EXPECT_NE(victim->lease_id(), 0u);
+  EXPECT_GT(std::max(victim->lease_id(), other->lease_id()), uint64_t{1} << 20);
+  auto sink = std::make_shared<RecordingSink>();
+  const uint64_t mine = hub.StreamOpened(victim->lease_id());
+  EXPECT_EQ(hub.counters().bound_streams, 1);
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *victim, 0, 3), 1, sink, mine));
+
+  // A stranger's stream names the victim's lease: it neither holds it nor
+  // releases it when it closes.
+  const uint64_t stranger = hub.StreamOpened(victim->lease_id());
+  const absl::Status hijack = hub.Submit(Chunk(o, *victim, 1, 3), 1, sink, stranger);
+  EXPECT_EQ(hijack.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LearnerHub::ReasonOf(hijack), "wrong_stream");
+  hub.StreamClosed(stranger);
+  EXPECT_EQ(hub.counters().live_leases, 2);
+  EXPECT_EQ(hub.counters().bound_streams, 1);  // open streams: 1 of 2 was an actor's
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *victim, 1, 3), 1, sink, mine));
+  // One stream holds one lease: the victim's stream cannot send for another.
+  EXPECT_EQ(LearnerHub::ReasonOf(hub.Submit(Chunk(o, *other, 0, 3), 1, sink, mine)),
+            "wrong_stream");
+
+  // A sequence far ahead is refused and does not lock the next real chunk out.
+  const absl::Status jump = hub.Submit(Chunk(o, *victim, int64_t{1} << 62, 3), 1, sink, mine);
+  EXPECT_EQ(LearnerHub::ReasonOf(jump), "sequence_jump");
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *victim, 2 + kSequenceJumpMargin, 3), 1, sink, mine));
+
+  const uint64_t others = hub.StreamOpened(other->lease_id());
+  EXPECT_EQ(LearnerHub::ReasonOf(hub.Submit(Chunk(o, *other, -5, 3), 1, sink, others)),
+            "sequence_jump");
+
+  // The holder's stream closing releases the lease.
+  hub.StreamClosed(mine);
+  EXPECT_EQ(hub.counters().live_leases, 1);
+  EXPECT_EQ(hub.counters().bound_streams, 1);  // the other's
+  EXPECT_EQ(LearnerHub::ReasonOf(hub.Submit(Chunk(o, *victim, 900, 3), 1, sink, mine)),
+            "unknown_lease");
+}
+
 TEST(HubTest, SizeLimitsAreEnforcedAtRegistrationAndSubmission) {
   HubOptions o = Options();
   LearnerHub hub(o);
@@ -134,10 +185,11 @@ TEST(HubTest, SizeLimitsAreEnforcedAtRegistrationAndSubmission) {
   EXPECT_LT(real, MaxChunkBytes(spec));
   EXPECT_LT(MaxChunkBytes(spec) - real, 4096 + spec.steps * spec.envs * 80 + 1);
   auto sink = std::make_shared<RecordingSink>();
-  const absl::Status big = hub.Submit(chunk, MaxChunkBytes(spec) + 1, sink);
+  const uint64_t stream = hub.StreamOpened(lease->lease_id());
+  const absl::Status big = hub.Submit(chunk, MaxChunkBytes(spec) + 1, sink, stream);
   EXPECT_EQ(big.code(), absl::StatusCode::kResourceExhausted);
   EXPECT_EQ(LearnerHub::ReasonOf(big), "too_large");
-  CROWDRL_EXPECT_OK(hub.Submit(chunk, real, sink));
+  CROWDRL_EXPECT_OK(hub.Submit(chunk, real, sink, stream));
   EXPECT_EQ(hub.counters().rejected_by_reason.at("too_large"), 1);
 
   // An actor asking for more envs than one message can carry is refused.
@@ -218,9 +270,10 @@ TEST(HubTest, ConcurrentSubmitPopPublishAndWatch) {
   std::vector<std::thread> threads;
   for (int a = 0; a < kActors; ++a) {
     threads.emplace_back([&, a] {
+      const uint64_t stream = hub.StreamOpened(leases[a].lease_id());
       for (int i = 0; i < kChunks; ++i) {
         const v1::TrajectoryChunk chunk = Chunk(o, leases[a], i, o.initial_version);
-        while (hub.Submit(chunk, 1, sink).code() == absl::StatusCode::kResourceExhausted) {
+        while (hub.Submit(chunk, 1, sink, stream).code() == absl::StatusCode::kResourceExhausted) {
           std::this_thread::yield();
         }
       }
@@ -318,10 +371,90 @@ TEST(ChunkValidationTest, NamesTheBrokenField) {
   EXPECT_EQ(message(c), "dones: element 0 is 0.5, expected 0 or 1");
   c = Chunk(o, lease, 0, 0);
   c.add_episodes()->set_steps(3);  // kind unset
-  EXPECT_EQ(message(c), "episodes[0]: kind unset, steps < 1 or a value not finite");
+  EXPECT_EQ(message(c), "episodes[0]: kind 0 is not a known outcome");
   c = Chunk(o, lease, 0, 0);
   c.mutable_reward_terms()->set_pot(NAN);
-  EXPECT_EQ(message(c), "reward_terms: a sum is not finite");
+  EXPECT_EQ(message(c), "reward_terms: a sum is nan, not finite or beyond +-80000");
+}
+
+// proto3 keeps enum values it does not know; each must be refused before it
+// is used as an index (kind 7 wrote past a 4-int array, 100000 crashed).
+TEST(ChunkValidationTest, RefusesOutcomeKindsOutsideTheEnum) {
+  const HubOptions o = Options();
+  v1::Lease lease;
+  lease.set_num_envs(2);
+  const ChunkSpec spec{4, 2, o.obs_dim, o.gru_hidden};
+  for (const int kind : {4, 7, 100000, -1, 1 << 30}) {
+    v1::TrajectoryChunk c = Chunk(o, lease, 0, 0);
+    v1::EpisodeOutcome* e = c.add_episodes();
+    e->set_kind(static_cast<v1::EpisodeOutcome::Kind>(kind));
+    e->set_steps(3);
+    EXPECT_EQ(ValidateChunkTensors(c, spec).message(),
+              absl::StrCat("episodes[0]: kind ", kind, " is not a known outcome"));
+  }
+  for (const int kind : {1, 2, 3}) {
+    v1::TrajectoryChunk c = Chunk(o, lease, 0, 0);
+    v1::EpisodeOutcome* e = c.add_episodes();
+    e->set_kind(static_cast<v1::EpisodeOutcome::Kind>(kind));
+    e->set_steps(3);
+    CROWDRL_EXPECT_OK(ValidateChunkTensors(c, spec));
+  }
+}
+
+// Finite but absurd magnitudes (each poisoned the weights for good) are
+// refused, naming the field; values at the bounds pass.
+TEST(ChunkValidationTest, RefusesMagnitudesNoActorProduces) {
+  const HubOptions o = Options();
+  v1::Lease lease;
+  lease.set_num_envs(2);
+  const ChunkSpec spec{4, 2, o.obs_dim, o.gru_hidden};
+  const ChunkBounds b;
+  auto with = [&](v1::Tensor* (v1::TrajectoryChunk::*field)(), float value) {
+    v1::TrajectoryChunk c = Chunk(o, lease, 0, 0);
+    v1::Tensor* t = (c.*field)();
+    std::vector<float> v = DecodeFloats(*t);
+    v[1] = value;
+    EncodeFloatTensor(v.data(), std::vector<int64_t>(t->shape().begin(), t->shape().end()), t);
+    return std::string(ValidateChunkTensors(c, spec).message());
+  };
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_values, 3e38f),
+            "values: element 1 is 3e+38, outside [-1e+06, 1e+06]");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_observations, 1e30f),
+            "observations: element 1 is 1e+30, outside [-1e+06, 1e+06]");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_log_probs, -1e7f),
+            "log_probs: element 1 is -1e+07, outside [-1e+06, 1e+06]");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_rewards, 2e4f),
+            "rewards: element 1 is 20000, outside [-10000, 10000]");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_initial_hidden, 1.5f),
+            "initial_hidden: element 1 is 1.5, outside [-1.001, 1.001]");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_actions, -5e3f),
+            "actions: element 1 is -5000, outside [-1000, 1000]");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_bootstrap_value, 1e7f),
+            "bootstrap_value: element 1 is 1e+07, outside [-1e+06, 1e+06]");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_values, b.value), "");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_rewards, -b.reward), "");
+  EXPECT_EQ(with(&v1::TrajectoryChunk::mutable_log_probs, -100.0f), "");  // the loss copes
+
+  // An episode's return is bounded by its steps (a huge one would hold the
+  // best checkpoint for good), its steps and lengths too.
+  v1::TrajectoryChunk c = Chunk(o, lease, 0, 0);
+  v1::EpisodeOutcome* e = c.add_episodes();
+  e->set_kind(v1::EpisodeOutcome::KIND_REACH_GOAL);
+  e->set_steps(3);
+  e->set_episode_return(3 * b.reward);
+  CROWDRL_EXPECT_OK(ValidateChunkTensors(c, spec));
+  e->set_episode_return(1e300);
+  EXPECT_NE(ValidateChunkTensors(c, spec).message().find("episodes[0]: return"),
+            std::string::npos);
+  e->set_episode_return(1);
+  e->set_path_length_m(-1);
+  EXPECT_FALSE(ValidateChunkTensors(c, spec).ok());
+  e->set_path_length_m(1);
+  e->set_intrusion_steps(4);
+  EXPECT_FALSE(ValidateChunkTensors(c, spec).ok());
+  e->set_intrusion_steps(0);
+  e->set_steps(b.episode_steps + 1);
+  EXPECT_FALSE(ValidateChunkTensors(c, spec).ok());
 }
 
 }  // namespace

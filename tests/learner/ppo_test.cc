@@ -82,6 +82,31 @@ TEST(PpoLossTest, TermsMatchIndependentFormula) {
   EXPECT_NEAR(l.clip_fraction.item<double>(), clipped / 4, 1e-6);
 }
 
+// A behaviour log-probability far below the current one (a log-ratio of 200)
+// overflowed exp to inf; the clamp's zero gradient times inf made the whole
+// gradient NaN. Clamping the log-ratio first gives the same loss, finite.
+TEST(PpoLossTest, AHugeLogRatioGivesTheClampedLossAndAFiniteGradient) {
+  v1::PpoConfig c;
+  c.set_clip_param(0.2);
+  c.set_value_loss_coef(0.5);
+  c.set_max_ratio(10.0);
+  c.set_clip_value_loss(true);
+  const torch::Tensor logp = torch::tensor(std::vector<float>{-1.0f, -1.0f}).requires_grad_();
+  const torch::Tensor old_logp = torch::tensor(std::vector<float>{-201.0f, -1.0f});
+  const torch::Tensor adv = torch::tensor(std::vector<float>{-1.0f, 0.5f});
+  const torch::Tensor v = torch::tensor(std::vector<float>{0.0f, 0.0f}).requires_grad_();
+  const torch::Tensor zeros = torch::zeros({2});
+  const LossTerms l = ComputePpoLoss(logp, old_logp, adv, v, zeros, zeros, zeros, c);
+  // Sample 0: ratio min(e^200, 10) = 10, A = -1: min(-10, 1.2 * -1) = -10.
+  // Sample 1: ratio 1, A = 0.5: 0.5. policy loss = -(-10 + 0.5) / 2.
+  EXPECT_NEAR(l.policy_loss.item<double>(), 4.75, 1e-6);
+  EXPECT_TRUE(std::isfinite(l.approx_kl.item<double>()));
+  l.total.backward();
+  EXPECT_TRUE(torch::isfinite(logp.grad()).all().item<bool>()) << logp.grad();
+  EXPECT_EQ(logp.grad()[0].item<float>(), 0.0f);  // clamped: no gradient, as before
+  EXPECT_NEAR(logp.grad()[1].item<float>(), -0.25f, 1e-6);  // -A * ratio / 2
+}
+
 TEST(PpoLearnerTest, OneUpdateOnCollectedDataIsFiniteAndMovesTheWeights) {
   auto config = LoadRunConfig("", {"ppo.num_envs=4", "ppo.num_steps=8", "ppo.epochs=2",
                                    "ppo.minibatches=2", "ppo.lr=1e-3", "env.human_num=5"});
@@ -140,6 +165,47 @@ TEST(PpoLearnerTest, TwoUpdateThreadsGiveTheSameUpdateAsOne) {
   // And the update moved the weights (the comparison is not vacuous).
   auto fresh = make(1);
   EXPECT_FALSE(torch::allclose(fresh->net()->parameters()[0], pa[0]));
+}
+
+// A batch that makes the loss non-finite (a value of 3e38 overflows the
+// advantage normalisation) is not trained on: weights and Adam's moments
+// stay bit-identical and the stats say why; the next clean update trains.
+TEST(PpoLearnerTest, ANonFiniteUpdateIsUndoneAndSaysSo) {
+  auto config = LoadRunConfig("", {"ppo.num_envs=4", "ppo.num_steps=8", "ppo.epochs=2",
+                                   "ppo.minibatches=2", "ppo.lr=1e-3", "env.human_num=5"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  auto trainer = LocalTrainer::Create(*config);
+  ASSERT_TRUE(trainer.ok()) << trainer.status();
+  PpoLearner& ppo = (*trainer)->ppo();
+  const RolloutBatch clean = (*trainer)->Collect();
+  ASSERT_FALSE(ppo.Update(clean).skipped);  // Adam has moments now
+  auto copy_all = [&] {
+    std::vector<torch::Tensor> out;
+    for (const torch::Tensor& p : ppo.net()->parameters()) out.push_back(p.detach().clone());
+    for (const auto& [key, state] : ppo.optimizer().state()) {
+      const auto& adam = static_cast<const torch::optim::AdamParamState&>(*state);
+      out.push_back(adam.exp_avg().clone());
+      out.push_back(adam.exp_avg_sq().clone());
+      out.push_back(torch::tensor(adam.step()));
+    }
+    return out;
+  };
+  const std::vector<torch::Tensor> before = copy_all();
+  RolloutBatch poisoned = clean;
+  poisoned.values = clean.values.clone();
+  poisoned.values[3][1] = 3e38f;
+  const PpoStats s = ppo.Update(poisoned);
+  EXPECT_TRUE(s.skipped);
+  EXPECT_NE(s.skip_reason.find("epoch 0 minibatch"), std::string::npos) << s.skip_reason;
+  const std::vector<torch::Tensor> after = copy_all();
+  ASSERT_EQ(before.size(), after.size());
+  for (size_t i = 0; i < before.size(); ++i) {
+    EXPECT_TRUE(torch::equal(before[i], after[i])) << "tensor " << i << " changed";
+  }
+  const PpoStats next = ppo.Update(clean);
+  EXPECT_FALSE(next.skipped);
+  EXPECT_TRUE(std::isfinite(next.policy_loss));
+  EXPECT_FALSE(torch::equal(before[0], ppo.net()->parameters()[0]));
 }
 
 TEST(PpoLearnerTest, UpdateThreadsDefaultToEveryCoreInSyncModeOnly) {

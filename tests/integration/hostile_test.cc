@@ -1,0 +1,221 @@
+// Hostile peers against a real learner process on loopback (issue 14): a
+// hand-written client sends what an attacker or a broken actor would, and
+// the learner must refuse it with a reason, keep training, and keep serving
+// the real actor beside it.
+//  1. outcome kinds outside the enum (proto3 keeps them) are refused, not
+//     used as an index (kind 100000 crashed the learner at its next update);
+//  2. extreme magnitudes are refused or survived: no chunk makes the weights
+//     non-finite (log_probs = -100 made every later loss NaN);
+//  3. a lease cannot be used or released from another stream, and a huge
+//     sequence number cannot lock its holder out.
+#include <grpcpp/grpcpp.h>
+#include <signal.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "common/protocol.h"
+#include "common/tensor_codec.h"
+#include "gtest/gtest.h"
+#include "tests/integration/hand_client.h"
+#include "tests/integration/run_files.h"
+#include "tests/test_util.h"
+
+namespace crowdrl::testing {
+namespace {
+
+using Stream = grpc::ClientReaderWriter<v1::TrajectoryChunk, v1::ChunkAck>;
+
+// A learner (async, 5 humans, 2 epochs: quick updates; lag up to 1000 so a
+// hand chunk of the registration's version is never stale) and one real
+// actor, so that updates keep coming.
+class HostileTest : public ::testing::Test {
+ protected:
+  void StartRun(const std::string& name) {
+    dir_ = MakeTempDir(name);
+    std::vector<std::string> args = {"learner", "--listen=127.0.0.1:0", "--run_dir=" + dir_};
+    for (const char* s : {"env.human_num=5", "ppo.epochs=2", "distributed.mode=async",
+                          "distributed.max_policy_lag=1000", "ppo.total_env_steps=100000000"}) {
+      args.push_back("--set");
+      args.push_back(s);
+    }
+    learner_ = ChildProcess::Start(args, dir_ + "/learner.log");
+    address_ = WaitForLearnerAddress(dir_);
+    ASSERT_FALSE(address_.empty()) << Tail(dir_ + "/learner.log");
+    actor_ = ChildProcess::Start({"actor", "--learner=" + address_}, dir_ + "/actor.log");
+    client_ = std::make_unique<HandClient>(address_);
+    ASSERT_TRUE(client_->WaitForVersion(2, 120)) << Tail(dir_ + "/learner.log");
+  }
+
+  void TearDown() override {
+    if (learner_ != nullptr) {
+      learner_->Signal(SIGTERM);
+      EXPECT_EQ(learner_->Wait(60), std::optional<int>(0)) << Tail(dir_ + "/learner.log");
+    }
+    if (actor_ != nullptr) {
+      actor_->Signal(SIGTERM);
+      EXPECT_EQ(actor_->Wait(30), std::optional<int>(0)) << Tail(dir_ + "/actor.log");
+    }
+  }
+
+  // A trajectory stream naming `lease_id` in its metadata.
+  std::unique_ptr<Stream> Open(grpc::ClientContext* context, uint64_t lease_id) {
+    client_->Prepare(context, 120);
+    context->AddMetadata(kLeaseMetadataKey, absl::StrCat(lease_id));
+    return client_->stub()->StreamTrajectories(context);
+  }
+
+  // Sends one chunk and reads its ack.
+  static v1::ChunkAck Exchange(Stream* stream, const v1::TrajectoryChunk& chunk) {
+    v1::ChunkAck ack;
+    EXPECT_TRUE(stream->Write(chunk));
+    EXPECT_TRUE(stream->Read(&ack));
+    return ack;
+  }
+
+  // `rows` more curves.csv rows appear, each with finite losses; the learner
+  // is still alive.
+  void ExpectTrainingGoesOnFinite(size_t rows) {
+    const size_t before = ReadCurves(dir_).size();
+    ASSERT_TRUE(WaitFor([&] { return ReadCurves(dir_).size() >= before + rows; }, 120))
+        << Tail(dir_ + "/learner.log");
+    const auto curves = ReadCurves(dir_);
+    for (size_t i = before; i < curves.size(); ++i) {
+      for (const char* column : {"policy_loss", "value_loss", "entropy", "grad_norm"}) {
+        ASSERT_EQ(curves[i].count(column), 1u) << "row " << i << " has no " << column;
+        EXPECT_TRUE(std::isfinite(curves[i].at(column)))
+            << "row " << i << " " << column << " = " << curves[i].at(column);
+      }
+    }
+    EXPECT_FALSE(learner_->Wait(0).has_value()) << Tail(dir_ + "/learner.log");
+  }
+
+  std::string dir_, address_;
+  std::unique_ptr<ChildProcess> learner_, actor_;
+  std::unique_ptr<HandClient> client_;
+};
+
+TEST_F(HostileTest, OutcomeKindsOutsideTheEnumAreRefusedAndTheLearnerLives) {
+  StartRun("hostile_enum");
+  v1::Lease lease;
+  ASSERT_TRUE(client_->Register(&lease, "enum-attacker").ok());
+  grpc::ClientContext context;
+  auto stream = Open(&context, lease.lease_id());
+  int64_t seq = 0;
+  for (const int kind : {7, 100000, -3}) {
+    v1::TrajectoryChunk c = ZeroChunk(lease, seq++, lease.policy_version());
+    v1::EpisodeOutcome* e = c.add_episodes();
+    e->set_kind(static_cast<v1::EpisodeOutcome::Kind>(kind));
+    e->set_steps(3);
+    const v1::ChunkAck ack = Exchange(stream.get(), c);
+    EXPECT_FALSE(ack.accepted()) << "kind " << kind;
+    EXPECT_EQ(ack.reason(), "invalid_tensor") << "kind " << kind;
+    EXPECT_EQ(ack.code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  }
+  // A known kind is accepted (the refusals were for the kind alone).
+  v1::TrajectoryChunk good = ZeroChunk(lease, seq++, lease.policy_version());
+  v1::EpisodeOutcome* e = good.add_episodes();
+  e->set_kind(v1::EpisodeOutcome::KIND_TIMEOUT);
+  e->set_steps(3);
+  EXPECT_TRUE(Exchange(stream.get(), good).accepted());
+  ExpectTrainingGoesOnFinite(3);
+  stream->WritesDone();
+  stream->Finish();
+}
+
+TEST_F(HostileTest, NoChunkMakesTheWeightsNonFinite) {
+  StartRun("hostile_poison");
+  v1::Lease lease;
+  ASSERT_TRUE(client_->Register(&lease, "poisoner").ok());
+  grpc::ClientContext context;
+  auto stream = Open(&context, lease.lease_id());
+  int64_t seq = 0;
+  auto spoiled = [&](v1::Tensor* (v1::TrajectoryChunk::*field)(), float value) {
+    v1::TrajectoryChunk c = ZeroChunk(lease, seq++, lease.policy_version());
+    v1::Tensor* t = (c.*field)();
+    std::vector<float> v = DecodeFloats(*t);
+    for (float& x : v) x = value;
+    EncodeFloatTensor(v.data(), std::vector<int64_t>(t->shape().begin(), t->shape().end()), t);
+    return c;
+  };
+  // Far beyond anything an actor produces: refused, naming the field.
+  for (const auto& [what, chunk] : std::vector<std::pair<std::string, v1::TrajectoryChunk>>{
+           {"values 3e38", spoiled(&v1::TrajectoryChunk::mutable_values, 3e38f)},
+           {"observations 1e30", spoiled(&v1::TrajectoryChunk::mutable_observations, 1e30f)},
+           {"rewards 1e9", spoiled(&v1::TrajectoryChunk::mutable_rewards, 1e9f)}}) {
+    const v1::ChunkAck ack = Exchange(stream.get(), chunk);
+    EXPECT_FALSE(ack.accepted()) << what;
+    EXPECT_EQ(ack.reason(), "invalid_tensor") << what;
+  }
+  // Within the bounds but far off the policy: trained on, and the loss copes
+  // (the log-ratio is clamped before exp).
+  for (int i = 0; i < 3; ++i) {
+    const v1::ChunkAck ack =
+        Exchange(stream.get(), spoiled(&v1::TrajectoryChunk::mutable_log_probs, -100.0f));
+    EXPECT_TRUE(ack.accepted()) << ack.reason();
+    EXPECT_GT(ack.env_steps(), 0);
+  }
+  ExpectTrainingGoesOnFinite(4);
+  // The real actor's chunks are still trained on (NaN weights made it 0 of
+  // 1,451 accepted).
+  const auto summary_before = ReadCurves(dir_);
+  ASSERT_FALSE(summary_before.empty());
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        const auto rows = ReadCurves(dir_);
+        return rows.size() > summary_before.size() + 2 && rows.back().count("chunks") == 1 &&
+               rows.back().at("chunks") >= 1;
+      },
+      60));
+  stream->WritesDone();
+  stream->Finish();
+}
+
+TEST_F(HostileTest, ALeaseCannotBeUsedReleasedOrLockedFromAnotherStream) {
+  StartRun("hostile_lease");
+  v1::Lease victim;
+  ASSERT_TRUE(client_->Register(&victim, "victim").ok());
+  grpc::ClientContext victim_context;
+  auto mine = Open(&victim_context, victim.lease_id());
+  int64_t seq = 0;
+  ASSERT_TRUE(Exchange(mine.get(), ZeroChunk(victim, seq++, victim.policy_version())).accepted());
+
+  // Even knowing the (random, 64-bit) lease id, a stranger's stream can
+  // neither send for it nor release it by closing.
+  {
+    grpc::ClientContext context;
+    auto stranger = Open(&context, victim.lease_id());
+    const v1::ChunkAck ack =
+        Exchange(stranger.get(), ZeroChunk(victim, 1000, victim.policy_version()));
+    EXPECT_FALSE(ack.accepted());
+    EXPECT_EQ(ack.reason(), "wrong_stream");
+    stranger->WritesDone();
+    EXPECT_TRUE(stranger->Finish().ok());
+  }
+  {
+    grpc::ClientContext context;  // opens and closes without a chunk
+    auto empty = Open(&context, victim.lease_id());
+    empty->WritesDone();
+    EXPECT_TRUE(empty->Finish().ok());
+  }
+  ASSERT_TRUE(Exchange(mine.get(), ZeroChunk(victim, seq++, victim.policy_version())).accepted());
+
+  // A sequence of 2^62 on the victim's own stream is refused and does not
+  // make its next chunks duplicates.
+  const v1::ChunkAck jump =
+      Exchange(mine.get(), ZeroChunk(victim, int64_t{1} << 62, victim.policy_version()));
+  EXPECT_FALSE(jump.accepted());
+  EXPECT_EQ(jump.reason(), "sequence_jump");
+  for (int i = 0; i < 3; ++i) {
+    const v1::ChunkAck ack = Exchange(mine.get(), ZeroChunk(victim, seq++, victim.policy_version()));
+    EXPECT_TRUE(ack.accepted()) << ack.reason();
+  }
+  ExpectTrainingGoesOnFinite(2);
+  mine->WritesDone();
+  EXPECT_TRUE(mine->Finish().ok());
+}
+
+}  // namespace
+}  // namespace crowdrl::testing
