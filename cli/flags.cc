@@ -67,6 +67,10 @@ ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
 ABSL_FLAG(std::string, learner, "127.0.0.1:50051", "HOST:PORT of the learner.");
 ABSL_FLAG(int32_t, envs, 0,
           "Envs this actor runs (K); 0 = the run's distributed.envs_per_actor.");
+ABSL_FLAG(int64_t, parent_pid, 0,
+          "actor: exit as on SIGTERM when process PARENT_PID, which must be this "
+          "process's parent, exits (crowdrl train passes its own pid, so a killed train "
+          "leaves no orphaned actors); 0: never.");
 ABSL_FLAG(int32_t, torch_threads, 0,
           "LibTorch intra-op threads of the learner; 0 = LibTorch's default.");
 ABSL_FLAG(bool, skip_eval, false, "Skip the evaluation of the final checkpoint.");

@@ -9,6 +9,7 @@
 #include "absl/flags/declare.h"
 
 ABSL_DECLARE_FLAG(std::string, config);
+ABSL_DECLARE_FLAG(int64_t, parent_pid);
 ABSL_DECLARE_FLAG(uint32_t, seed);
 ABSL_DECLARE_FLAG(std::vector<std::string>, humans);
 ABSL_DECLARE_FLAG(std::string, robot_policy);

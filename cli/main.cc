@@ -47,7 +47,7 @@ const std::vector<Command>& Commands() {
       {{"actor"},
        "Run one actor: register with the learner, step K envs, stream chunks; "
        "reconnects by itself.",
-       {"learner", "envs", "metrics_address", "out", "tls_cert", "tls_key", "tls_ca",
+       {"learner", "envs", "metrics_address", "out", "parent_pid", "tls_cert", "tls_key", "tls_ca",
         "tls_server_name", "auth_token_file"},
        RunActor},
       {{"sim", "scenario"},

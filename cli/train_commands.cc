@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <signal.h>
 #include <spawn.h>
@@ -242,7 +243,8 @@ class LocalLauncher {
     std::vector<std::string> args = {
         exe, "actor", absl::StrCat("--learner=127.0.0.1:", port_),
         absl::StrCat("--out=", run_dir_, "/actors/actor-", p.index, "-", p.starts, ".json"),
-        "--metrics_address=" + p.started_metrics_address};
+        "--metrics_address=" + p.started_metrics_address,
+        absl::StrCat("--parent_pid=", getpid())};
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -547,6 +549,17 @@ absl::Status RunActor(const CommandContext& context) {
   if (options.num_envs < 0) {
     return absl::InvalidArgumentError(
         absl::StrCat("--envs must be >= 0, got ", options.num_envs));
+  }
+  if (const int64_t parent = absl::GetFlag(FLAGS_parent_pid); parent != 0) {
+    // SIGTERM when the parent dies: the actor's usual clean stop.
+    if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0) {
+      return absl::InternalError(absl::StrCat("prctl(PR_SET_PDEATHSIG): ", std::strerror(errno)));
+    }
+    if (getppid() != parent) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "--parent_pid=", parent, " is not this actor's parent (", getppid(),
+          "): it has exited, or the flag is wrong"));
+    }
   }
   actor::Actor actor(options);
   return actor.Run();

@@ -249,10 +249,12 @@ void LearnerHub::FinishTraining() {
   for (WeightsWatcher* w : watchers_) w->OfferDone();
 }
 
-std::map<uint64_t, int> LearnerHub::LiveLeaseEnvs() const {
+std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {
   std::lock_guard<std::mutex> lock(mu_);
   std::map<uint64_t, int> out;
-  for (const auto& [id, lease] : leases_) out[id] = lease.num_envs;
+  for (const auto& [id, lease] : leases_) {
+    if (lease.stream != 0) out[id] = lease.num_envs;
+  }
   return out;
 }
 

@@ -131,8 +131,9 @@ class LearnerHub {
   // further chunks are refused with FAILED_PRECONDITION.
   void FinishTraining();
 
-  // K of every live lease, by lease id.
-  std::map<uint64_t, int> LiveLeaseEnvs() const;
+  // K of every live lease held by a stream, by lease id (a lease whose
+  // actor never opened its stream sends nothing and is left out).
+  std::map<uint64_t, int> StreamingLeaseEnvs() const;
   int64_t version() const;
   size_t queue_depth() const;
   HubCounters counters() const;

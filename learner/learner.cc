@@ -330,9 +330,14 @@ void Learner::Process(QueuedChunk q) {
   const int64_t lag = counters_.policy_version - c.policy_version();
   const int64_t envs = c.actions().shape(1);
   const int64_t wanted = config_.ppo().num_envs();
+  // Sync: a chunk that would overfill the batch gives its first envs, so a
+  // batch always completes once enough envs arrived, whatever K each actor
+  // (or a stranger) runs; the rest of that chunk is dropped.
+  int64_t take = envs;
   if (config_.distributed().mode() == "sync") {
     if (lag > 0) return Drop(q, "stale_version");
-    if (batch_envs_ + envs > wanted) return Drop(q, "surplus");
+    take = std::min(envs, wanted - batch_envs_);
+    if (take <= 0) return Drop(q, "surplus");
   } else if (lag > config_.distributed().max_policy_lag()) {
     return Drop(q, "stale_version");
   }
@@ -340,10 +345,14 @@ void Learner::Process(QueuedChunk q) {
   part.slot = c.actor_slot();
   part.lag = lag;
   part.batch = policy::DecodeChunk(c);
-  ppo_.ScaleRewards(&part.batch, c.lease_id());
+  ppo_.ScaleRewards(&part.batch, c.lease_id());  // all K envs: the scaler tracks each
+  if (take < envs) {
+    part.batch = policy::FirstEnvs(part.batch, take);
+    partial_chunks_ += 1;
+  }
   part.episodes.assign(c.episodes().begin(), c.episodes().end());
   parts_.push_back(std::move(part));
-  batch_envs_ += envs;
+  batch_envs_ += take;
   chunks_used_ += 1;
   // Sync: if the other live actors cannot fill the batch, ask this one for
   // another chunk with the same weights (fewer actors x K than ppo.num_envs).
@@ -351,12 +360,12 @@ void Learner::Process(QueuedChunk q) {
   if (config_.distributed().mode() == "sync" && batch_envs_ < wanted) {
     delivered_.insert(c.lease_id());
     int64_t expected = 0;
-    for (const auto& [lease, k] : hub_->LiveLeaseEnvs()) {
+    for (const auto& [lease, k] : hub_->StreamingLeaseEnvs()) {
       if (delivered_.count(lease) == 0) expected += k;
     }
     send_more = batch_envs_ + expected < wanted;
   }
-  Ack(q, true, 0, "", config_.ppo().num_steps() * envs, send_more);
+  Ack(q, true, 0, "", config_.ppo().num_steps() * take, send_more);
 }
 
 absl::Status Learner::Update() {
@@ -617,6 +626,7 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
       .Key("chunks_received").Int(hub.chunks_received)
       .Key("bytes_received").Int(hub.bytes_received)
       .Key("chunks_used").Int(chunks_used_)
+      .Key("chunks_partly_used").Int(partial_chunks_)
       .Key("chunks_unused_at_stop").Int(static_cast<long long>(parts_.size()))
       .Key("leases_granted").Int(hub.leases_granted)
       .Field("last_checkpoint", last_checkpoint_)

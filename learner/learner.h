@@ -166,6 +166,7 @@ class Learner {
   BestTracker best_;                        // checkpoint.best_window
   int64_t best_update_ = -1;                // update of checkpoints/best.pt
   int64_t chunks_used_ = 0;
+  int64_t partial_chunks_ = 0;  // sync: chunks of which only the first envs fitted
   std::map<std::string, int64_t> dropped_;
   PpoStats last_stats_;
   mutable std::mutex progress_mu_;  // guards the copy progress() reads

@@ -36,6 +36,21 @@ RolloutBatch ConcatEnvs(const std::vector<RolloutBatch>& parts) {
   return b;
 }
 
+RolloutBatch FirstEnvs(const RolloutBatch& batch, int64_t count) {
+  RolloutBatch b;
+  b.obs = batch.obs.slice(1, 0, count);
+  b.starts = batch.starts.slice(1, 0, count);
+  b.hidden0 = batch.hidden0.slice(0, 0, count);
+  b.actions = batch.actions.slice(1, 0, count);
+  b.log_probs = batch.log_probs.slice(1, 0, count);
+  b.values = batch.values.slice(1, 0, count);
+  b.rewards = batch.rewards.slice(1, 0, count);
+  b.dones = batch.dones.slice(1, 0, count);
+  b.bootstrap_value = batch.bootstrap_value.slice(0, 0, count);
+  b.bootstrap_obs = batch.bootstrap_obs.slice(0, 0, count);
+  return b;
+}
+
 uint64_t SamplingSeed(uint32_t run_seed, uint32_t stream) {
   // Distinct per (run seed, stream); the constant spreads the bits.
   return (static_cast<uint64_t>(run_seed) << 32 | stream) * 0x9E3779B97F4A7C15ULL + 1;

@@ -36,6 +36,8 @@ struct RolloutBatch {
 
 // Concatenates batches of equal T along the env axis.
 RolloutBatch ConcatEnvs(const std::vector<RolloutBatch>& parts);
+// Envs [0, count) of a batch (each env's trajectory is independent).
+RolloutBatch FirstEnvs(const RolloutBatch& batch, int64_t count);
 
 // What a rollout saw besides the training tensors (for metrics).
 struct RolloutInfo {

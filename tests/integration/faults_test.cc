@@ -54,6 +54,15 @@ double LabelledCounter(const std::string& page, const std::string& name,
   return std::regex_search(page, m, re) ? std::stod(m[1].str()) : -1;
 }
 
+// True once `pid` has exited (no such process, or a zombie nobody reaped yet).
+bool ProcessGone(int pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return true;
+  const size_t close = line.rfind(')');
+  return close == std::string::npos || close + 2 >= line.size() || line[close + 2] == 'Z';
+}
+
 struct Refusal {
   std::string what;
   v1::TrajectoryChunk chunk;
@@ -284,8 +293,18 @@ TEST(FaultsTest, CorruptNewestCheckpointFallsBackToThePreviousOne) {
   auto train = ChildProcess::Start(args, dir + "/train.log");
   ASSERT_TRUE(WaitFor([&] { return fs::exists(dir + "/checkpoints/ckpt-000000006.pt"); }, 180))
       << Tail(dir + "/train.log");
+  std::vector<int> actor_pids;
+  for (int i = 0; i < 2; ++i) {
+    actor_pids.push_back(
+        std::stoi(ReadFileOrDie(dir + "/actors/actor-" + std::to_string(i) + ".pid")));
+  }
   train->Signal(SIGKILL);
   ASSERT_EQ(train->Wait(30), std::optional<int>(128 + SIGKILL));
+  // Its actors follow it (--parent_pid): none is left reconnecting forever.
+  for (const int pid : actor_pids) {
+    EXPECT_TRUE(WaitFor([&] { return ProcessGone(pid); }, 30))
+        << "actor " << pid << " outlived train";
+  }
 
   // Cut the newest checkpoint in half, as a crash during a copy would.
   std::vector<std::string> checkpoints;

@@ -7,7 +7,9 @@
 //  2. extreme magnitudes are refused or survived: no chunk makes the weights
 //     non-finite (log_probs = -100 made every later loss NaN);
 //  3. a lease cannot be used or released from another stream, and a huge
-//     sequence number cannot lock its holder out.
+//     sequence number cannot lock its holder out;
+//  4. sync mode completes its batches whatever K the actors run, and a lease
+//     that never streams does not count as envs to wait for.
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
 
@@ -33,20 +35,31 @@ using Stream = grpc::ClientReaderWriter<v1::TrajectoryChunk, v1::ChunkAck>;
 // actor, so that updates keep coming.
 class HostileTest : public ::testing::Test {
  protected:
-  void StartRun(const std::string& name) {
+  void StartRun(const std::string& name, const std::vector<std::string>& sets = {
+                                              "distributed.mode=async",
+                                              "distributed.max_policy_lag=1000"},
+                const std::vector<std::string>& actor_flags = {}, bool wait = true) {
     dir_ = MakeTempDir(name);
     std::vector<std::string> args = {"learner", "--listen=127.0.0.1:0", "--run_dir=" + dir_};
-    for (const char* s : {"env.human_num=5", "ppo.epochs=2", "distributed.mode=async",
-                          "distributed.max_policy_lag=1000", "ppo.total_env_steps=100000000"}) {
+    std::vector<std::string> all = {"env.human_num=5", "ppo.epochs=2",
+                                    "ppo.total_env_steps=100000000"};
+    all.insert(all.end(), sets.begin(), sets.end());
+    for (const std::string& s : all) {
       args.push_back("--set");
       args.push_back(s);
     }
     learner_ = ChildProcess::Start(args, dir_ + "/learner.log");
     address_ = WaitForLearnerAddress(dir_);
     ASSERT_FALSE(address_.empty()) << Tail(dir_ + "/learner.log");
-    actor_ = ChildProcess::Start({"actor", "--learner=" + address_}, dir_ + "/actor.log");
     client_ = std::make_unique<HandClient>(address_);
-    ASSERT_TRUE(client_->WaitForVersion(2, 120)) << Tail(dir_ + "/learner.log");
+    std::vector<std::string> actor = {"actor", "--learner=" + address_};
+    actor.insert(actor.end(), actor_flags.begin(), actor_flags.end());
+    if (wait) {
+      actor_ = ChildProcess::Start(actor, dir_ + "/actor.log");
+      ASSERT_TRUE(client_->WaitForVersion(2, 120)) << Tail(dir_ + "/learner.log");
+    } else {
+      actor_args_ = actor;
+    }
   }
 
   void TearDown() override {
@@ -93,6 +106,7 @@ class HostileTest : public ::testing::Test {
   }
 
   std::string dir_, address_;
+  std::vector<std::string> actor_args_;  // StartRun(..., wait = false): started by the test
   std::unique_ptr<ChildProcess> learner_, actor_;
   std::unique_ptr<HandClient> client_;
 };
@@ -215,6 +229,26 @@ TEST_F(HostileTest, ALeaseCannotBeUsedReleasedOrLockedFromAnotherStream) {
   ExpectTrainingGoesOnFinite(2);
   mine->WritesDone();
   EXPECT_TRUE(mine->Finish().ok());
+}
+
+// Sync mode, 16 envs a batch, one actor of 3 envs (3 does not tile 16) and
+// a lease registered by a client that never opens its stream: the batch is
+// completed by part of the sixth chunk (15 + 1 of 3), and the idle lease does
+// not stop the learner asking the actor for more (it used to stall for good).
+TEST_F(HostileTest, SyncBatchesCompleteWhateverTheActorsRun) {
+  StartRun("hostile_sync", {"distributed.mode=sync", "ppo.num_envs=16", "ppo.minibatches=2"},
+           {"--envs=3"}, /*wait=*/false);
+  v1::Lease idle;
+  ASSERT_TRUE(client_->Register(&idle, "registers-and-goes-quiet").ok());
+  actor_ = ChildProcess::Start(actor_args_, dir_ + "/actor.log");
+  ASSERT_TRUE(WaitFor([&] { return ReadCurves(dir_).size() >= 5; }, 120))
+      << Tail(dir_ + "/learner.log") << Tail(dir_ + "/actor.log");
+  learner_->Signal(SIGTERM);
+  ASSERT_EQ(learner_->Wait(60), std::optional<int>(0)) << Tail(dir_ + "/learner.log");
+  const auto summary = ReadJson(dir_ + "/summary.json");
+  EXPECT_GE(Num(summary, "chunks_partly_used"), 5);
+  EXPECT_EQ(static_cast<int64_t>(Num(summary, "env_steps")) % (16 * 30), 0);
+  learner_.reset();
 }
 
 }  // namespace

@@ -311,7 +311,7 @@ TEST(HubTest, ConcurrentSubmitPopPublishAndWatch) {
     while (submitting) {
       (void)hub.counters();
       (void)hub.queue_depth();
-      (void)hub.LiveLeaseEnvs();
+      (void)hub.StreamingLeaseEnvs();
       (void)hub.version();
     }
   });

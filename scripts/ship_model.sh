@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Packages a trained run as a shipped model under models/<row>/: the best
+# checkpoint (weights only, checkpoints/best.pt + best.json), the run's
+# config, its curves thinned to every 20th update, and its evaluation on the
+# 500 test cases at the run's crowd size (eval.json) and across crowd sizes
+# (density.json). `crowdrl eval --checkpoint=models/<row>` and
+# `crowdrl render episode --checkpoint=models/<row>` then work on a fresh clone.
+# Usage: scripts/ship_model.sh RUN_DIR models/<row>
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ $# -ne 2 ]; then
+  echo "usage: $0 RUN_DIR models/<row>" >&2
+  exit 2
+fi
+RUN=$1
+DEST=$2
+CROWDRL=${CROWDRL:-build/cli/crowdrl}
+for f in checkpoints/best.pt checkpoints/best.json config.textproto curves.csv; do
+  if [ ! -f "$RUN/$f" ]; then
+    echo "ship_model: $RUN/$f is missing (is $RUN a finished training run?)" >&2
+    exit 1
+  fi
+done
+mkdir -p "$DEST/checkpoints"
+cp "$RUN/checkpoints/best.pt" "$RUN/checkpoints/best.json" "$DEST/checkpoints/"
+cp "$RUN/config.textproto" "$DEST/config.textproto"
+# Every 20th update (and the last): a few hundred kB instead of megabytes.
+awk 'NR == 1 || (NR - 2) % 20 == 0 { print; last = ""; next } { last = $0 } END { if (last != "") print last }' \
+  "$RUN/curves.csv" > "$DEST/curves.csv"
+echo "ship_model: evaluating $DEST on the 500 test cases"
+"$CROWDRL" eval --checkpoint="$DEST" --cases=500 --out="$DEST/eval.json"
+echo "ship_model: density sweep (10-30 humans, 500 cases each)"
+"$CROWDRL" eval --checkpoint="$DEST" --humans=10,15,20,25,30 --cases=500 --out="$DEST/density.json"
+du -sh "$DEST"
