@@ -34,6 +34,7 @@ crowdrl_test(env_test unit
   LIBS crowdrl_env crowdrl_common)
 crowdrl_test(common_test unit
   SOURCES common/config_test.cc common/csv_test.cc common/learner_proto_test.cc
+          common/metrics_server_test.cc
   LIBS crowdrl_common)
 crowdrl_test(configs_conformance_test unit
   SOURCES configs_conformance_test.cc
