@@ -258,6 +258,7 @@ void Actor::Impl::WatchWeights(v1::Learner::Stub* stub, grpc::ClientContext* con
   std::string assembling;
   int64_t version = -1;
   int next_part = 0;
+  int num_parts = 0;
   std::string protocol_error;
   while (reader->Read(&message)) {
     if (message.training_done()) {
@@ -271,10 +272,16 @@ void Actor::Impl::WatchWeights(v1::Learner::Stub* stub, grpc::ClientContext* con
       version = message.policy_version();
       next_part = 0;
     }
+    if (message.part() == 0) num_parts = message.num_parts();
     if (message.policy_version() != version || message.part() != next_part ||
-        message.num_parts() < 1) {
-      protocol_error = absl::StrCat("weights part ", message.part(), " of version ",
-                                    message.policy_version(), " out of order");
+        message.num_parts() != num_parts || num_parts < 1 ||
+        static_cast<size_t>(num_parts) > kMaxWeightsBytes / kWeightsPartBytes ||
+        message.data().size() > kWeightsPartBytes) {
+      protocol_error = absl::StrCat(
+          "weights part ", message.part(), " of ", message.num_parts(), " (", message.data().size(),
+          " bytes) of version ", message.policy_version(),
+          " out of order, inconsistent or beyond the limits (parts of <= ", kWeightsPartBytes,
+          " bytes, <= ", kMaxWeightsBytes, " bytes in all)");
       context->TryCancel();
       break;
     }

@@ -10,7 +10,11 @@ namespace crowdrl {
 // Metadata key naming the lease a StreamTrajectories call belongs to.
 inline constexpr char kLeaseMetadataKey[] = "crowdrl-lease-id";
 // Weights are streamed in parts of at most this many bytes.
-inline constexpr size_t kWeightsPartBytes = 1 << 20;
+inline constexpr size_t kWeightsPartBytes = 256 << 10;
+// The largest serialized policy an actor assembles (the crowdnav network is
+// ~10 MB): a learner announcing more parts, or sending bigger ones, is broken
+// or hostile, and the actor drops the stream instead of growing without bound.
+inline constexpr size_t kMaxWeightsBytes = size_t{256} << 20;
 // Client keepalive: a ping after this much idle time, and the connection is
 // dropped when no answer comes within the timeout (a stopped learner is
 // noticed). The server accepts pings this often.
@@ -20,8 +24,10 @@ inline constexpr int kKeepaliveTimeoutMs = 5000;
 // Every reason a learner refuses or drops a chunk (ChunkAck.reason; the
 // table is in docs/distributed.md). Metrics export each one from the start.
 inline constexpr const char* kChunkRefusalReasons[] = {
-    "invalid_tensor", "unknown_lease", "slot_mismatch", "future_version", "duplicate_sequence",
-    "queue_full",     "stale_version", "surplus",       "training_done", "too_large"};
+    "invalid_tensor", "unknown_lease",     "slot_mismatch", "future_version",
+    "duplicate_sequence", "queue_full",    "stale_version", "surplus",
+    "training_done",  "too_large",         "wrong_stream",  "sequence_jump",
+    "non_finite_update"};
 
 // Every reason the learner refuses a call for its credentials (UNAUTHENTICATED;
 // common/security.h CheckCall). Metrics export each one from the start.

@@ -206,11 +206,21 @@ void LearnerHub::CountUnauthenticated(const std::string& reason) {
   counters_.unauthenticated_by_reason[reason] += 1;
 }
 
+void LearnerHub::CountStreamCut(const std::string& reason) {
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.streams_cut_by_reason[reason] += 1;
+}
+
 void LearnerHub::AddWatcher(WeightsWatcher* watcher) {
   std::lock_guard<std::mutex> lock(mu_);
   watchers_.insert(watcher);
   if (current_ != nullptr) watcher->Offer(current_);
   if (done_) watcher->OfferDone();
+}
+
+size_t LearnerHub::watcher_count() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return watchers_.size();
 }
 
 void LearnerHub::RemoveWatcher(WeightsWatcher* watcher) {

@@ -33,6 +33,13 @@ namespace crowdrl::learner {
 // on. A larger jump is refused "sequence_jump" (it would lock the actor's
 // later chunks out as duplicates).
 inline constexpr int64_t kSequenceJumpMargin = 1024;
+// Acks one trajectory stream may have waiting to be written. A client that
+// does not read its acks reaches it; the learner then stops reading that
+// stream (memory per stream stays bounded) and counts it "unread_acks".
+inline constexpr size_t kMaxPendingAcks = 256;
+// Open WatchPolicy calls at most (one per actor is what a run needs); more
+// are refused RESOURCE_EXHAUSTED and counted "too_many_watchers".
+inline constexpr size_t kMaxWatchers = 256;
 
 // Where the acknowledgements of one trajectory stream go. Send() after the
 // stream has ended is a no-op.
@@ -73,6 +80,9 @@ struct HubCounters {
   std::map<std::string, int64_t> rejected_by_reason;
   // Calls refused UNAUTHENTICATED, by reason (common/security.h).
   std::map<std::string, int64_t> unauthenticated_by_reason;
+  // Streams the learner stopped serving or refused, by reason ("unread_acks":
+  // the client let more than kMaxPendingAcks acks pile up; "too_many_watchers").
+  std::map<std::string, int64_t> streams_cut_by_reason;
   int open_streams = 0;             // trajectory streams now connected
   int bound_streams = 0;            // of them, the ones holding a live lease (actors)
   int live_leases = 0;
@@ -117,7 +127,10 @@ class LearnerHub {
                       uint64_t stream_id);
   // A call refused for its credentials (counted only).
   void CountUnauthenticated(const std::string& reason);
+  // A stream the learner stopped reading and acknowledging (counted only).
+  void CountStreamCut(const std::string& reason);
   void AddWatcher(WeightsWatcher* watcher);
+  size_t watcher_count() const;
   void RemoveWatcher(WeightsWatcher* watcher);
 
   // --- learner-loop side ---------------------------------------------------

@@ -638,6 +638,8 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
   for (const auto& [reason, count] : hub.rejected_by_reason) json.Key(reason).Int(count);
   json.EndObject().Key("unauthenticated").BeginObject();
   for (const auto& [reason, count] : hub.unauthenticated_by_reason) json.Key(reason).Int(count);
+  json.EndObject().Key("streams_cut").BeginObject();
+  for (const auto& [reason, count] : hub.streams_cut_by_reason) json.Key(reason).Int(count);
   json.EndObject().EndObject();
   return WriteFileAtomically(options_.run_dir + "/summary.json", json.str() + "\n");
 }

@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 
+#include <algorithm>
 #include <chrono>
 #include <deque>
 #include <mutex>
@@ -11,6 +12,8 @@
 #include "absl/strings/str_cat.h"
 #include "common/security.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
+#include "env/seeds.h"
+#include "learner/chunk_validation.h"
 
 namespace crowdrl::learner {
 namespace {
@@ -29,15 +32,16 @@ class TrajectoryStream;
 // `writing_` is set.
 class AckChannel final : public AckSink {
  public:
-  explicit AckChannel(TrajectoryStream* stream) : stream_(stream) {}
+  AckChannel(TrajectoryStream* stream, LearnerHub* hub) : stream_(stream), hub_(hub) {}
   void Send(const v1::ChunkAck& ack) override;
   void WriteDone(bool ok);
   void ReadsDone();
   void Cancelled();
   void Detach();
-  bool finished() {
+  // No more reads: the stream finished, or its client stopped reading acks.
+  bool stop_reading() {
     std::lock_guard<std::mutex> lock(mu_);
-    return finished_;
+    return finished_ || overflowed_;
   }
 
  private:
@@ -46,7 +50,9 @@ class AckChannel final : public AckSink {
 
   std::mutex mu_;
   TrajectoryStream* stream_;
+  LearnerHub* hub_;
   std::deque<v1::ChunkAck> pending_;
+  bool overflowed_ = false;  // more than kMaxPendingAcks waited: no more acks or reads
   bool writing_ = false;
   bool reads_done_ = false;
   bool cancelled_ = false;
@@ -65,7 +71,7 @@ class TrajectoryStream final
         !absl::SimpleAtoi(absl::string_view(it->second.data(), it->second.size()), &lease_id)) {
       lease_id = 0;
     }
-    channel_ = std::make_shared<AckChannel>(this);
+    channel_ = std::make_shared<AckChannel>(this, hub_);
     stream_id_ = hub_->StreamOpened(lease_id);
     StartRead(&incoming_);
   }
@@ -89,7 +95,7 @@ class TrajectoryStream final
       ack.set_credits(hub_->options().config.distributed().credits());
       channel_->Send(ack);
     }
-    if (!channel_->finished()) StartRead(&incoming_);
+    if (!channel_->stop_reading()) StartRead(&incoming_);
   }
   void OnWriteDone(bool ok) override { channel_->WriteDone(ok); }
   void OnCancel() override { channel_->Cancelled(); }
@@ -108,7 +114,17 @@ class TrajectoryStream final
 
 void AckChannel::Send(const v1::ChunkAck& ack) {
   std::unique_lock<std::mutex> lock(mu_);
-  if (stream_ == nullptr || finished_ || failed_ || cancelled_) return;
+  if (stream_ == nullptr || finished_ || failed_ || cancelled_ || overflowed_) return;
+  if (pending_.size() >= kMaxPendingAcks) {
+    // The client is not reading its acks: drop the queue (the write in flight
+    // stays until it completes) and read no more from this stream, so HTTP/2
+    // flow control stops the client. The call ends when the client goes.
+    overflowed_ = true;
+    while (pending_.size() > (writing_ ? 1u : 0u)) pending_.pop_back();
+    lock.unlock();
+    hub_->CountStreamCut("unread_acks");
+    return;
+  }
   pending_.push_back(ack);
   if (writing_) return;
   StartWriteOrFinish(lock);
@@ -310,6 +326,15 @@ class LearnerServer::Service final : public v1::Learner::CallbackService {
     if (!allowed.ok()) {
       return new RefusedCall<grpc::ServerWriteReactor<v1::PolicyWeights>>(ToGrpc(allowed));
     }
+    // Each watcher holds up to one part of the weights in flight: a cap on
+    // their number bounds what clients that never read can pin.
+    if (hub_->watcher_count() >= kMaxWatchers) {
+      hub_->CountStreamCut("too_many_watchers");
+      return new RefusedCall<grpc::ServerWriteReactor<v1::PolicyWeights>>(
+          grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                       absl::StrCat("too_many_watchers: ", kMaxWatchers,
+                                    " WatchPolicy calls are open already")));
+    }
     return new PolicyStream(hub_, request->have_version());
   }
 
@@ -331,9 +356,20 @@ absl::StatusOr<std::unique_ptr<LearnerServer>> LearnerServer::Start(
   server->service_ = std::make_unique<Service>(hub, security);
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
-  const int limit = static_cast<int>(hub->options().config.distributed().max_message_bytes());
-  builder.SetMaxReceiveMessageSize(limit);
-  builder.SetMaxSendMessageSize(limit);
+  const int64_t limit = hub->options().config.distributed().max_message_bytes();
+  // No message from an actor is bigger than a chunk of the most envs a lease
+  // may have (Register refuses K whose chunks would exceed the limit): read
+  // nothing larger, so concurrent huge messages cannot inflate the learner.
+  const ChunkSpec largest{hub->options().config.ppo().num_steps(), env::kMaxEnvsPerActor,
+                          hub->options().obs_dim, hub->options().gru_hidden};
+  builder.SetMaxReceiveMessageSize(
+      static_cast<int>(std::min<int64_t>(limit, MaxChunkBytes(largest))));
+  builder.SetMaxSendMessageSize(static_cast<int>(limit));
+  // Without BDP probing the receive window of a stream stays at its 64 KiB
+  // default: a client that floods a stream the learner no longer reads (see
+  // kMaxPendingAcks) pins that much, not the tens of MB an auto-grown window
+  // would buffer. Loopback and LAN links still fill it many times per chunk.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_BDP_PROBE, 0);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
                              kKeepaliveTimeMs / 2);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);

@@ -9,11 +9,15 @@
 //  3. a lease cannot be used or released from another stream, and a huge
 //     sequence number cannot lock its holder out;
 //  4. sync mode completes its batches whatever K the actors run, and a lease
-//     that never streams does not count as envs to wait for.
+//     that never streams does not count as envs to wait for;
+//  5. clients that never read (their acks, or the weights) cannot grow the
+//     learner without bound.
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -229,6 +233,64 @@ TEST_F(HostileTest, ALeaseCannotBeUsedReleasedOrLockedFromAnotherStream) {
   ExpectTrainingGoesOnFinite(2);
   mine->WritesDone();
   EXPECT_TRUE(mine->Finish().ok());
+}
+
+// Resident memory of a process (kB), from /proc/<pid>/status; -1 if unknown.
+int64_t RssKb(int pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6));
+  }
+  return -1;
+}
+
+// A client that floods tiny refused chunks and never reads an ack, and 100
+// WatchPolicy calls that never read: the learner stops reading the flood
+// once kMaxPendingAcks acks wait (counted "unread_acks"), each watcher pins
+// at most one 256 KiB part, and the learner's RSS grows by less than 96 MiB
+// (each watcher used to pin ~1.3 MiB with lite, and each unread ack ~100 B
+// for ever).
+TEST_F(HostileTest, ClientsThatNeverReadCannotGrowTheLearner) {
+  StartRun("hostile_memory");
+  const int64_t before = RssKb(learner_->pid());
+  ASSERT_GT(before, 0);
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+  std::vector<std::unique_ptr<grpc::ClientReader<v1::PolicyWeights>>> watchers;
+  for (int i = 0; i < 100; ++i) {
+    contexts.push_back(std::make_unique<grpc::ClientContext>());
+    client_->Prepare(contexts.back().get(), 120);
+    v1::WatchPolicyRequest request;
+    request.set_have_version(-1);
+    watchers.push_back(client_->stub()->WatchPolicy(contexts.back().get(), request));
+  }
+  // The flood: unknown-lease chunks of ~1 kB, acks never read. The writes
+  // stop being taken once the learner stops reading and the HTTP/2 windows
+  // (a few MB) are full; the deadline then ends the call.
+  grpc::ClientContext flood_context;
+  client_->Prepare(&flood_context, 6);
+  auto flood = client_->stub()->StreamTrajectories(&flood_context);
+  v1::TrajectoryChunk tiny;
+  tiny.set_lease_id(12345);
+  tiny.mutable_rewards()->mutable_data()->assign(1000, 'x');
+  int written = 0;
+  for (int i = 0; i < 100000 && flood->Write(tiny); ++i) ++written;
+  EXPECT_LT(written, 100000) << "the learner kept reading a client that reads no acks";
+  // Training went on meanwhile.
+  ExpectTrainingGoesOnFinite(2);
+  const int64_t after = RssKb(learner_->pid());
+  EXPECT_LT(after - before, 96 * 1024) << "RSS " << before << " kB -> " << after << " kB";
+  std::fprintf(stderr, "learner RSS %lld kB -> %lld kB with 100 idle watchers, %d chunks unread\n",
+               static_cast<long long>(before), static_cast<long long>(after), written);
+  flood_context.TryCancel();
+  flood->Finish();
+  for (auto& c : contexts) c->TryCancel();
+  for (auto& w : watchers) w->Finish();
+  learner_->Signal(SIGTERM);
+  ASSERT_EQ(learner_->Wait(60), std::optional<int>(0)) << Tail(dir_ + "/learner.log");
+  learner_.reset();
+  const auto summary = ReadJson(dir_ + "/summary.json");
+  EXPECT_GE(Num(Field(summary, "streams_cut"), "unread_acks"), 1);
 }
 
 // Sync mode, 16 envs a batch, one actor of 3 envs (3 does not tile 16) and
