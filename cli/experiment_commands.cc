@@ -188,6 +188,7 @@ absl::Status RunReport(const CommandContext& context) {
     return absl::InvalidArgumentError(absl::StrCat("--format must be md or html, got ", format));
   }
   options.html = format == "html";
+  options.reference_csv = absl::GetFlag(FLAGS_reference);
   options.render_episodes = absl::GetFlag(FLAGS_render_episodes);
   if (options.render_episodes < 0 || options.render_episodes > 20) {
     return absl::InvalidArgumentError("--render_episodes must be in [0, 20]");

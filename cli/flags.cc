@@ -113,6 +113,10 @@ ABSL_FLAG(int32_t, cell, -1,
 ABSL_FLAG(std::vector<std::string>, runs, {},
           "report: comma list of run directories (crowdrl train) and grid "
           "directories (crowdrl grid).");
+ABSL_FLAG(std::string, reference, "",
+          "report: a reference training curve CSV (env_steps, mean_return, entropy_per_dim, "
+          "value_loss), e.g. ../shared/reference/crowdnav_training_curve_rand.csv, drawn "
+          "beside the runs' curves.");
 ABSL_FLAG(std::string, format, "md", "report: md (Markdown + SVG files) | html (one file).");
 ABSL_FLAG(int32_t, render_episodes, 1,
           "report: episodes to render per run (test cases 0, 1, ...); 0: none.");

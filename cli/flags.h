@@ -10,6 +10,7 @@
 
 ABSL_DECLARE_FLAG(std::string, config);
 ABSL_DECLARE_FLAG(int64_t, parent_pid);
+ABSL_DECLARE_FLAG(std::string, reference);
 ABSL_DECLARE_FLAG(uint32_t, seed);
 ABSL_DECLARE_FLAG(std::vector<std::string>, humans);
 ABSL_DECLARE_FLAG(std::string, robot_policy);

@@ -93,7 +93,7 @@ const std::vector<Command>& Commands() {
       {{"report"},
        "A Markdown or HTML report of run and grid directories: Table 1/2/3-shaped "
        "tables beside the paper's numbers, training curves, rendered episodes.",
-       {"runs", "out", "format", "render_episodes"},
+       {"runs", "out", "format", "render_episodes", "reference"},
        RunReport},
       {{"render", "episode"},
        "Draw one episode (robot, humans in and out of sensor range, predicted "

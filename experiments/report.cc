@@ -524,12 +524,28 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
   }
   for (const std::string& dir : grids) CROWDRL_RETURN_IF_ERROR(GridSection(w, dir));
 
+  std::optional<Curves> reference;
+  if (!options.reference_csv.empty()) {
+    CROWDRL_ASSIGN_OR_RETURN(reference, ReadCurves(options.reference_csv));
+    for (const char* column : {"env_steps", "mean_return", "entropy_per_dim", "value_loss"}) {
+      if (reference->columns.count(column) == 0) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(options.reference_csv, ": no column ", column));
+      }
+    }
+    std::vector<double>& entropy = reference->columns.at("entropy_per_dim");
+    for (double& e : entropy) e *= 2.0;  // per dimension -> summed over the 2 dimensions
+  }
   if (!groups.empty()) {
     w.Heading(2, "Training curves");
     w.Paragraph(absl::StrFormat(
         "Per update, from each run's curves.csv, against env steps; moving average over %d "
-        "updates. One line per run.",
-        kSmoothUpdates));
+        "updates. One line per run%s.",
+        kSmoothUpdates,
+        reference.has_value()
+            ? absl::StrCat("; ", options.reference_name, " from ", options.reference_csv,
+                           " (its entropy per dimension doubled, its return without r_pred)")
+            : ""));
     const std::vector<std::pair<const char*, const char*>> panels = {
         {"mean_return", "episode return"},
         {"success_rate", "training success rate"},
@@ -550,6 +566,15 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
           Thin(&s, kMaxPlotPoints);
           series.push_back(std::move(s));
         }
+      }
+      const std::string ref_column = std::string(column) == "entropy" ? "entropy_per_dim" : column;
+      if (reference.has_value() && reference->columns.count(ref_column) != 0) {
+        Series s;
+        s.name = options.reference_name;
+        s.x = reference->columns.at("env_steps");
+        s.y = Smooth(reference->columns.at(ref_column), kSmoothUpdates / 20 + 1);
+        Thin(&s, kMaxPlotPoints);
+        series.push_back(std::move(s));
       }
       PlotOptions o;
       o.title = label;

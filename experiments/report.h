@@ -39,6 +39,12 @@ struct ReportOptions {
   std::string out_path;  // report.md or report.html
   bool html = false;
   int render_episodes = 1;  // per method
+  // A reference training curve drawn beside the runs' (CSV with env_steps,
+  // mean_return, entropy_per_dim, value_loss: ../shared/reference/'s
+  // CrowdNav++ logs); "" for none. Its per-dimension entropy is doubled to
+  // compare with crowdrl's summed entropy.
+  std::string reference_csv;
+  std::string reference_name = "CrowdNav++ (reference)";
   // Renders test case `index` of a run as SVG (the CLI supplies it: it needs
   // the learned policy); may be empty, then no episodes are drawn.
   std::function<absl::StatusOr<std::string>(const RunInfo& run, int index)> render_episode;

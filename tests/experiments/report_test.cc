@@ -151,6 +151,33 @@ TEST_F(ReportTest, HtmlIsOneFileWithInlineSvg) {
   EXPECT_FALSE(std::filesystem::exists(root_ + "/report_files"));
 }
 
+// The reference curve joins the return, entropy (doubled: per dimension in
+// the file) and value-loss panels; a file without its columns is named.
+TEST_F(ReportTest, ReferenceCurveIsDrawnBesideTheRuns) {
+  ReportOptions o = Options(root_ + "/ref/report.md");
+  o.reference_csv = root_ + "/reference.csv";
+  WriteOrDie(o.reference_csv,
+             "updates,env_steps,mean_return,entropy_per_dim,value_loss\n"
+             "20,10080,-19.5,1.4194,23.7\n40,19680,-18.0,1.25,5.9\n");
+  const auto written = WriteReport(o);
+  ASSERT_TRUE(written.ok()) << written.status();
+  const std::string curves = ReadFileOrDie(root_ + "/ref/report_files/curves.svg");
+  EXPECT_EQ(crowdrl::testing::CheckXml(curves), "");
+  size_t panels = 0;
+  for (size_t at = curves.find("CrowdNav++ (reference)"); at != std::string::npos;
+       at = curves.find("CrowdNav++ (reference)", at + 1)) {
+    ++panels;
+  }
+  EXPECT_GE(panels, 3u);  // return, value loss, entropy (each legend names it)
+  const std::string md = ReadFileOrDie(root_ + "/ref/report.md");
+  EXPECT_NE(md.find("its entropy per dimension doubled"), std::string::npos);
+  WriteOrDie(o.reference_csv, "updates,env_steps,mean_return\n20,10080,-19.5\n");
+  const auto broken = WriteReport(o);
+  ASSERT_FALSE(broken.ok());
+  EXPECT_NE(broken.status().message().find("no column entropy_per_dim"), std::string::npos)
+      << broken.status();
+}
+
 TEST_F(ReportTest, ErrorsNameTheDirectory) {
   ReportOptions o = Options(root_ + "/r.md");
   o.dirs = {root_ + "/nothing_here"};
