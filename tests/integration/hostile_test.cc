@@ -84,6 +84,23 @@ class HostileTest : public ::testing::Test {
     return client_->stub()->StreamTrajectories(context);
   }
 
+  // Registers as `actor_id` and opens a stream naming the lease.
+  std::unique_ptr<Stream> RegisterAndOpen(const std::string& actor_id, v1::Lease* lease,
+                                          grpc::ClientContext* context) {
+    const grpc::Status registered = client_->Register(lease, actor_id);
+    EXPECT_TRUE(registered.ok()) << registered.error_message();
+    return Open(context, lease->lease_id());
+  }
+
+  // A zero chunk with one finished episode of outcome `kind` (any int).
+  static v1::TrajectoryChunk WithOutcome(const v1::Lease& lease, int64_t seq, int kind) {
+    v1::TrajectoryChunk c = ZeroChunk(lease, seq, lease.policy_version());
+    v1::EpisodeOutcome* e = c.add_episodes();
+    e->set_kind(static_cast<v1::EpisodeOutcome::Kind>(kind));
+    e->set_steps(3);
+    return c;
+  }
+
   // Sends one chunk and reads its ack.
   static v1::ChunkAck Exchange(Stream* stream, const v1::TrajectoryChunk& chunk) {
     v1::ChunkAck ack;
@@ -118,26 +135,19 @@ class HostileTest : public ::testing::Test {
 TEST_F(HostileTest, OutcomeKindsOutsideTheEnumAreRefusedAndTheLearnerLives) {
   StartRun("hostile_enum");
   v1::Lease lease;
-  ASSERT_TRUE(client_->Register(&lease, "enum-attacker").ok());
   grpc::ClientContext context;
-  auto stream = Open(&context, lease.lease_id());
+  auto stream = RegisterAndOpen("enum-attacker", &lease, &context);
   int64_t seq = 0;
   for (const int kind : {7, 100000, -3}) {
-    v1::TrajectoryChunk c = ZeroChunk(lease, seq++, lease.policy_version());
-    v1::EpisodeOutcome* e = c.add_episodes();
-    e->set_kind(static_cast<v1::EpisodeOutcome::Kind>(kind));
-    e->set_steps(3);
-    const v1::ChunkAck ack = Exchange(stream.get(), c);
+    const v1::ChunkAck ack = Exchange(stream.get(), WithOutcome(lease, seq++, kind));
     EXPECT_FALSE(ack.accepted()) << "kind " << kind;
     EXPECT_EQ(ack.reason(), "invalid_tensor") << "kind " << kind;
     EXPECT_EQ(ack.code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
   }
   // A known kind is accepted (the refusals were for the kind alone).
-  v1::TrajectoryChunk good = ZeroChunk(lease, seq++, lease.policy_version());
-  v1::EpisodeOutcome* e = good.add_episodes();
-  e->set_kind(v1::EpisodeOutcome::KIND_TIMEOUT);
-  e->set_steps(3);
-  EXPECT_TRUE(Exchange(stream.get(), good).accepted());
+  EXPECT_TRUE(
+      Exchange(stream.get(), WithOutcome(lease, seq++, v1::EpisodeOutcome::KIND_TIMEOUT))
+          .accepted());
   ExpectTrainingGoesOnFinite(3);
   stream->WritesDone();
   stream->Finish();
@@ -146,9 +156,8 @@ TEST_F(HostileTest, OutcomeKindsOutsideTheEnumAreRefusedAndTheLearnerLives) {
 TEST_F(HostileTest, NoChunkMakesTheWeightsNonFinite) {
   StartRun("hostile_poison");
   v1::Lease lease;
-  ASSERT_TRUE(client_->Register(&lease, "poisoner").ok());
   grpc::ClientContext context;
-  auto stream = Open(&context, lease.lease_id());
+  auto stream = RegisterAndOpen("poisoner", &lease, &context);
   int64_t seq = 0;
   auto spoiled = [&](v1::Tensor* (v1::TrajectoryChunk::*field)(), float value) {
     v1::TrajectoryChunk c = ZeroChunk(lease, seq++, lease.policy_version());
@@ -194,9 +203,8 @@ TEST_F(HostileTest, NoChunkMakesTheWeightsNonFinite) {
 TEST_F(HostileTest, ALeaseCannotBeUsedReleasedOrLockedFromAnotherStream) {
   StartRun("hostile_lease");
   v1::Lease victim;
-  ASSERT_TRUE(client_->Register(&victim, "victim").ok());
   grpc::ClientContext victim_context;
-  auto mine = Open(&victim_context, victim.lease_id());
+  auto mine = RegisterAndOpen("victim", &victim, &victim_context);
   int64_t seq = 0;
   ASSERT_TRUE(Exchange(mine.get(), ZeroChunk(victim, seq++, victim.policy_version())).accepted());
 
