@@ -65,7 +65,8 @@ struct Pending {
   int sends = 0;
 };
 
-enum class SessionEnd { kTrainingDone, kStop, kBroken, kUnauthenticated };
+// kRefused: Register said INVALID_ARGUMENT, which retrying cannot change.
+enum class SessionEnd { kTrainingDone, kStop, kBroken, kUnauthenticated, kRefused };
 
 // The actor's Prometheus metrics (README "Monitoring"); updated once per
 // chunk, per ack and per session.
@@ -399,6 +400,10 @@ SessionEnd Actor::Impl::RunSession(std::string* why) {
                           status.error_message());
       return SessionEnd::kUnauthenticated;
     }
+    if (status.error_code() == grpc::StatusCode::INVALID_ARGUMENT) {
+      *why = absl::StrCat("the learner refused the registration: ", status.error_message());
+      return SessionEnd::kRefused;
+    }
     if (!status.ok()) {
       *why = absl::StrCat("Register failed: ", status.error_message(), " (code ",
                           static_cast<int>(status.error_code()), ")");
@@ -613,6 +618,11 @@ absl::Status Actor::Impl::Run() {
       Log(options_.actor_id, why);
       WriteSummary().IgnoreError();
       return absl::UnauthenticatedError(why);
+    }
+    if (end == SessionEnd::kRefused) {
+      Log(options_.actor_id, why);
+      WriteSummary().IgnoreError();
+      return absl::InvalidArgumentError(why);
     }
     if (end == SessionEnd::kStop || ShouldStop()) break;
     bool progressed;

@@ -301,6 +301,20 @@ TEST_F(HostileTest, ClientsThatNeverReadCannotGrowTheLearner) {
   EXPECT_GE(Num(Field(summary, "streams_cut"), "unread_acks"), 1);
 }
 
+// A registration the learner refuses INVALID_ARGUMENT (more envs than a
+// lease may have) is final: the actor says why and exits instead of
+// retrying for ever.
+TEST_F(HostileTest, AnActorRefusedAtRegistrationExitsSayingWhy) {
+  StartRun("hostile_refused", {}, {"--envs=65"}, /*wait=*/false);
+  auto actor = ChildProcess::Start(actor_args_, dir_ + "/refused.log");
+  const std::optional<int> code = actor->Wait(60);
+  ASSERT_TRUE(code.has_value()) << Tail(dir_ + "/refused.log");
+  EXPECT_NE(*code, 0);
+  EXPECT_NE(Tail(dir_ + "/refused.log").find("the learner refused the registration"),
+            std::string::npos)
+      << Tail(dir_ + "/refused.log");
+}
+
 // Sync mode, 16 envs a batch, one actor of 3 envs (3 does not tile 16) and
 // a lease registered by a client that never opens its stream: the batch is
 // completed by part of the sixth chunk (15 + 1 of 3), and the idle lease does
