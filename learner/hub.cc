@@ -1,5 +1,6 @@
 #include "learner/hub.h"
 
+#include <iterator>
 #include <random>
 #include <utility>
 
@@ -74,7 +75,8 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
       lease_id = (static_cast<uint64_t>(random()) << 32) ^ static_cast<uint64_t>(random());
     }
   }
-  leases_[lease_id] = Lease{request.actor_id(), slot, num_envs, 0};
+  leases_[lease_id] =
+      Lease{request.actor_id(), slot, num_envs, 0, std::chrono::steady_clock::now()};
   lease_of_actor_[request.actor_id()] = lease_id;
   counters_.leases_granted += 1;
   counters_.live_leases = static_cast<int>(leases_.size());
@@ -257,6 +259,22 @@ void LearnerHub::FinishTraining() {
   std::lock_guard<std::mutex> lock(mu_);
   done_ = true;
   for (WeightsWatcher* w : watchers_) w->OfferDone();
+}
+
+int LearnerHub::ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_age) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto now = std::chrono::steady_clock::now();
+  int expired = 0;
+  for (auto it = leases_.begin(); it != leases_.end();) {
+    const auto next = std::next(it);
+    if (it->second.stream == 0 && now - it->second.granted >= max_age) {
+      ReleaseLease(it);
+      ++expired;
+    }
+    it = next;
+  }
+  counters_.leases_expired += expired;
+  return expired;
 }
 
 std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {

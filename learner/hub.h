@@ -86,6 +86,7 @@ struct HubCounters {
   int open_streams = 0;             // trajectory streams now connected
   int bound_streams = 0;            // of them, the ones holding a live lease (actors)
   int live_leases = 0;
+  int64_t leases_expired = 0;       // released because no stream took them in time
 };
 
 struct HubOptions {
@@ -144,6 +145,9 @@ class LearnerHub {
   // further chunks are refused with FAILED_PRECONDITION.
   void FinishTraining();
 
+  // Releases every lease no stream has taken within `max_age` of its grant
+  // (an actor that registered and went quiet); returns how many.
+  int ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_age);
   // K of every live lease held by a stream, by lease id (a lease whose
   // actor never opened its stream sends nothing and is left out).
   std::map<uint64_t, int> StreamingLeaseEnvs() const;
@@ -161,6 +165,7 @@ class LearnerHub {
     int slot = 0;
     int num_envs = 0;
     uint64_t stream = 0;  // the stream holding it; 0 until one does
+    std::chrono::steady_clock::time_point granted;
   };
   absl::Status Reject(const absl::Status& status);  // counts; needs mu_
   void ReleaseLease(std::map<uint64_t, Lease>::iterator it);  // needs mu_

@@ -544,6 +544,9 @@ absl::Status Learner::Run() {
   const double every_s = config_.checkpoint().every_seconds();
   int64_t updates_here = 0;
   int64_t checkpointed_at = resumed_ ? counters_.updates : -1;
+  Clock::time_point last_expiry_check = Clock::now();
+  const auto lease_max_age = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(2.0 * config_.distributed().rpc_timeout_s()));
   absl::Status status = absl::OkStatus();
   while (counters_.env_steps < budget &&
          (options_.max_updates == 0 || updates_here < options_.max_updates)) {
@@ -557,6 +560,12 @@ absl::Status Learner::Run() {
       Process(std::move(q));
     } else {
       SyncMetrics();  // idle: keep queue depth, actors and checkpoint age fresh
+    }
+    if (SecondsSince(last_expiry_check) > 1.0) {
+      // A lease whose actor never opened its stream would hold its slot for
+      // good (and, in sync mode, be counted as envs still to come).
+      hub_->ExpireUnstreamedLeases(lease_max_age);
+      last_expiry_check = Clock::now();
     }
     if (batch_envs_ >= wanted) {
       status = Update();
@@ -629,6 +638,7 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
       .Key("chunks_partly_used").Int(partial_chunks_)
       .Key("chunks_unused_at_stop").Int(static_cast<long long>(parts_.size()))
       .Key("leases_granted").Int(hub.leases_granted)
+      .Key("leases_expired").Int(hub.leases_expired)
       .Field("last_checkpoint", last_checkpoint_)
       .Key("best_checkpoint_update").Int(best_update_)
       .Field("best_mean_return", best_update_ >= 0 ? best_.best() : std::nan(""))

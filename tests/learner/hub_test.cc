@@ -173,6 +173,25 @@ TEST(HubTest, LeasesAreBoundToOneStreamAndSequencesCannotJump) {
             "unknown_lease");
 }
 
+// A lease no stream takes expires; one held by a stream never does.
+TEST(HubTest, LeasesWithoutAStreamExpire) {
+  LearnerHub hub(Options());
+  auto quiet = hub.Register(Request("registers-and-goes-quiet"));
+  auto active = hub.Register(Request("active"));
+  ASSERT_TRUE(quiet.ok() && active.ok());
+  const uint64_t stream = hub.StreamOpened(active->lease_id());
+  EXPECT_EQ(hub.ExpireUnstreamedLeases(std::chrono::hours(1)), 0);  // too young
+  EXPECT_EQ(hub.ExpireUnstreamedLeases(std::chrono::seconds(0)), 1);
+  EXPECT_EQ(hub.counters().live_leases, 1);
+  EXPECT_EQ(hub.counters().leases_expired, 1);
+  EXPECT_EQ(hub.StreamingLeaseEnvs().count(active->lease_id()), 1u);
+  // Its slot is free again.
+  auto next = hub.Register(Request("next"));
+  ASSERT_TRUE(next.ok());
+  EXPECT_EQ(next->actor_slot(), quiet->actor_slot());
+  hub.StreamClosed(stream);
+}
+
 TEST(HubTest, SizeLimitsAreEnforcedAtRegistrationAndSubmission) {
   HubOptions o = Options();
   LearnerHub hub(o);
