@@ -82,6 +82,11 @@ class Validator {
   void NonNegativeAtMost(absl::string_view path, double v, double hi) { InRange(path, v, 0, hi); }
   void NonPositiveAtLeast(absl::string_view path, double v, double lo) { InRange(path, v, lo, 0); }
   void Magnitude(absl::string_view path, double v, double hi) { InRange(path, v, -hi, hi); }
+  // In [lo, hi], where lo is another field's value, named in the message.
+  void FromFieldUpTo(absl::string_view path, double v, absl::string_view lo_path, double lo,
+                     double hi) {
+    Rule(v >= lo && v <= hi, path, absl::StrCat("in [", lo_path, ", ", hi, "]"), v);
+  }
   void InRange(absl::string_view path, double v, double lo, double hi) {
     Rule(v >= lo && v <= hi, path, absl::StrCat("in [", lo, ", ", hi, "]"), v);
   }
@@ -241,19 +246,15 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.PositiveAtMost("env.humans.radius", h.radius(), kMaxRadius);
   v.PositiveAtMost("env.humans.v_pref", h.v_pref(), kMaxSpeed);
   v.PositiveAtMost("env.humans.radius_min", h.radius_min(), kMaxRadius);
-  v.Rule(h.radius_max() >= h.radius_min() && h.radius_max() <= kMaxRadius,
-         "env.humans.radius_max", absl::StrCat("in [env.humans.radius_min, ", kMaxRadius, "]"),
-         h.radius_max());
+  v.FromFieldUpTo("env.humans.radius_max", h.radius_max(), "env.humans.radius_min",
+                  h.radius_min(), kMaxRadius);
   v.PositiveAtMost("env.humans.v_pref_min", h.v_pref_min(), kMaxSpeed);
-  v.Rule(h.v_pref_max() >= h.v_pref_min() && h.v_pref_max() <= kMaxSpeed,
-         "env.humans.v_pref_max", absl::StrCat("in [env.humans.v_pref_min, ", kMaxSpeed, "]"),
-         h.v_pref_max());
+  v.FromFieldUpTo("env.humans.v_pref_max", h.v_pref_max(), "env.humans.v_pref_min",
+                  h.v_pref_min(), kMaxSpeed);
   v.PositiveAtMost("env.humans.neighbor_dist", h.neighbor_dist(), kMaxLength);
   v.PositiveAtMost("env.humans.neighbor_dist_min", h.neighbor_dist_min(), kMaxLength);
-  v.Rule(h.neighbor_dist_max() >= h.neighbor_dist_min() && h.neighbor_dist_max() <= kMaxLength,
-         "env.humans.neighbor_dist_max",
-         absl::StrCat("in [env.humans.neighbor_dist_min, ", kMaxLength, "]"),
-         h.neighbor_dist_max());
+  v.FromFieldUpTo("env.humans.neighbor_dist_max", h.neighbor_dist_max(),
+                  "env.humans.neighbor_dist_min", h.neighbor_dist_min(), kMaxLength);
   v.PositiveAtMost("env.humans.time_horizon", h.time_horizon(), kMaxTimeLimit);
   v.NonNegativeAtMost("env.humans.safety_space", h.safety_space(), kMaxRadius);
   v.PositiveAtMost("env.humans.others_max_speed", h.others_max_speed(), kMaxSpeed);
@@ -347,10 +348,8 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.InRange("distributed.max_message_bytes", static_cast<double>(d.max_message_bytes()),
             1 << 20, 2147483647.0);
   v.PositiveAtMost("distributed.reconnect_initial_s", d.reconnect_initial_s(), kMaxSeconds);
-  v.Rule(d.reconnect_max_s() >= d.reconnect_initial_s() && d.reconnect_max_s() <= kMaxSeconds,
-         "distributed.reconnect_max_s",
-         absl::StrCat("in [distributed.reconnect_initial_s, ", kMaxSeconds, "]"),
-         d.reconnect_max_s());
+  v.FromFieldUpTo("distributed.reconnect_max_s", d.reconnect_max_s(),
+                  "distributed.reconnect_initial_s", d.reconnect_initial_s(), kMaxSeconds);
   v.PositiveAtMost("distributed.rpc_timeout_s", d.rpc_timeout_s(), kMaxSeconds);
   return v.status();
 }
