@@ -1,8 +1,10 @@
 #include "learner/hub.h"
 
+#include <algorithm>
 #include <iterator>
 #include <random>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "env/seeds.h"
@@ -27,6 +29,12 @@ absl::Status LearnerHub::Reject(const absl::Status& status) {
 
 absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& request) {
   std::lock_guard<std::mutex> lock(mu_);
+  absl::StatusOr<v1::Lease> lease = GrantLease(request);
+  if (!lease.ok()) counters_.registers_refused += 1;
+  return lease;
+}
+
+absl::StatusOr<v1::Lease> LearnerHub::GrantLease(const v1::RegisterRequest& request) {
   if (done_) {
     return absl::FailedPreconditionError("training_done: this run has finished");
   }
@@ -54,15 +62,27 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
     if (it != leases_.end()) ReleaseLease(it);
     lease_of_actor_.erase(request.actor_id());
   }
-  const uint64_t stream = leases_issued_;
-  if (options_.persist_leases) {
-    const absl::Status persisted = options_.persist_leases(stream + 1);
-    if (!persisted.ok()) {
-      return absl::UnavailableError(
-          absl::StrCat("the learner cannot record the lease: ", persisted.message()));
-    }
+  if (leases_.size() >= kMaxLiveLeases) {
+    return absl::ResourceExhaustedError(absl::StrCat(
+        "too_many_leases: ", leases_.size(), " leases are live (at most ", kMaxLiveLeases, ")"));
   }
-  leases_issued_ = stream + 1;
+  EvictWaitingLeases(kMaxWaitingLeases - 1);
+  uint64_t stream = 0;
+  if (!unused_seed_streams_.empty()) {
+    stream = *unused_seed_streams_.begin();
+    unused_seed_streams_.erase(unused_seed_streams_.begin());
+    counters_.seed_streams_reused += 1;
+  } else {
+    stream = leases_issued_;
+    if (options_.persist_leases) {
+      const absl::Status persisted = options_.persist_leases(stream + 1);
+      if (!persisted.ok()) {
+        return absl::UnavailableError(
+            absl::StrCat("the learner cannot record the lease: ", persisted.message()));
+      }
+    }
+    leases_issued_ = stream + 1;
+  }
   int slot = 0;
   while (used_slots_.count(slot) != 0) ++slot;
   used_slots_.insert(slot);
@@ -75,8 +95,8 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
       lease_id = (static_cast<uint64_t>(random()) << 32) ^ static_cast<uint64_t>(random());
     }
   }
-  leases_[lease_id] =
-      Lease{request.actor_id(), slot, num_envs, 0, std::chrono::steady_clock::now()};
+  leases_[lease_id] = Lease{request.actor_id(), slot, num_envs, 0, std::chrono::steady_clock::now(),
+                            static_cast<uint32_t>(stream)};
   lease_of_actor_[request.actor_id()] = lease_id;
   counters_.leases_granted += 1;
   counters_.live_leases = static_cast<int>(leases_.size());
@@ -109,8 +129,22 @@ bool LearnerHub::Bind(uint64_t lease_id, Lease& lease, uint64_t stream_id) {
   return lease.stream == stream_id;
 }
 
+void LearnerHub::EvictWaitingLeases(size_t keep) {
+  std::vector<std::map<uint64_t, Lease>::iterator> waiting;
+  for (auto it = leases_.begin(); it != leases_.end(); ++it) {
+    if (it->second.stream == 0) waiting.push_back(it);
+  }
+  if (waiting.size() <= keep) return;
+  std::sort(waiting.begin(), waiting.end(),
+            [](const auto& a, const auto& b) { return a->second.granted < b->second.granted; });
+  const size_t evict = waiting.size() - keep;
+  for (size_t i = 0; i < evict; ++i) ReleaseLease(waiting[i]);
+  counters_.leases_evicted += static_cast<int64_t>(evict);
+}
+
 void LearnerHub::ReleaseLease(std::map<uint64_t, Lease>::iterator it) {
   used_slots_.erase(it->second.slot);
+  if (!it->second.trained_on) unused_seed_streams_.insert(it->second.seed_stream);
   if (it->second.stream != 0) lease_of_stream_.erase(it->second.stream);
   const auto by_actor = lease_of_actor_.find(it->second.actor_id);
   if (by_actor != lease_of_actor_.end() && by_actor->second == it->first) {
@@ -158,6 +192,7 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
     }
     lease = it->second;
   }
+  const uint64_t lease_id = chunk.lease_id();
   if (chunk.actor_slot() != lease.slot) {
     std::lock_guard<std::mutex> lock(mu_);
     return Reject(absl::InvalidArgumentError(absl::StrCat(
@@ -198,9 +233,19 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
         "queue_full: ", queue_.size(), " chunks queued; the actor exceeded its credits")));
   }
   last_sequence_[lease.actor_id] = chunk.sequence();
+  const auto live = leases_.find(lease_id);  // released while the tensors were checked?
+  if (live != leases_.end()) live->second.trained_on = true;
   queue_.push_back(QueuedChunk{std::move(chunk), std::move(sink), lease.actor_id, bytes});
   queue_cv_.notify_one();
   return absl::OkStatus();
+}
+
+absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  counters_.chunks_received += 1;
+  counters_.bytes_received += bytes;
+  return Reject(absl::InvalidArgumentError(
+      absl::StrCat("undecodable: ", bytes, " bytes that are not a TrajectoryChunk")));
 }
 
 void LearnerHub::CountUnauthenticated(const std::string& reason) {

@@ -40,6 +40,13 @@ inline constexpr size_t kMaxPendingAcks = 256;
 // Open WatchPolicy calls at most (one per actor is what a run needs); more
 // are refused RESOURCE_EXHAUSTED and counted "too_many_watchers".
 inline constexpr size_t kMaxWatchers = 256;
+// Leases live at once (Register beyond it: RESOURCE_EXHAUSTED too_many_leases),
+// and of them the ones still waiting for their stream: a Register past that
+// releases the oldest waiting lease. Together with seed streams returning to
+// a pool when their lease ends before any chunk was taken from it, a flood of
+// Registers cannot use up the run's env::kSeedStreams.
+inline constexpr size_t kMaxLiveLeases = 512;
+inline constexpr size_t kMaxWaitingLeases = 64;
 
 // Where the acknowledgements of one trajectory stream go. Send() after the
 // stream has ended is a no-op.
@@ -87,6 +94,9 @@ struct HubCounters {
   int bound_streams = 0;            // of them, the ones holding a live lease (actors)
   int live_leases = 0;
   int64_t leases_expired = 0;       // released because no stream took them in time
+  int64_t leases_evicted = 0;       // released unstreamed: kMaxWaitingLeases others waited
+  int64_t registers_refused = 0;    // Register calls refused (bad request, too many leases)
+  int64_t seed_streams_reused = 0;  // leases given a seed stream no chunk was taken from
 };
 
 struct HubOptions {
@@ -105,7 +115,8 @@ class LearnerHub {
   explicit LearnerHub(HubOptions options);
 
   // --- gRPC side -----------------------------------------------------------
-  // A new lease: the lowest free slot, the next seed stream, and a lease id
+  // A new lease: the lowest free slot, a seed stream (one returned unused by
+  // an ended lease, else the next new one), and a lease id
   // drawn from the OS's random source (unguessable: the id is what lets a
   // stream speak for the lease); a previous lease of the same actor_id is
   // revoked. FAILED_PRECONDITION once training is done, INVALID_ARGUMENT for
@@ -126,6 +137,9 @@ class LearnerHub {
   // queue full; FAILED_PRECONDITION training done); the reason is counted.
   absl::Status Submit(v1::TrajectoryChunk chunk, int64_t bytes, std::shared_ptr<AckSink> sink,
                       uint64_t stream_id);
+  // Bytes on a trajectory stream that are no TrajectoryChunk: counted as
+  // received and rejected ("undecodable"); returns the status to ack with.
+  absl::Status RefuseUndecodable(int64_t bytes);
   // A call refused for its credentials (counted only).
   void CountUnauthenticated(const std::string& reason);
   // A stream the learner stopped reading and acknowledging (counted only).
@@ -166,8 +180,14 @@ class LearnerHub {
     int num_envs = 0;
     uint64_t stream = 0;  // the stream holding it; 0 until one does
     std::chrono::steady_clock::time_point granted;
+    uint32_t seed_stream = 0;
+    bool trained_on = false;  // a chunk of it was queued for the learner
   };
   absl::Status Reject(const absl::Status& status);  // counts; needs mu_
+  absl::StatusOr<v1::Lease> GrantLease(const v1::RegisterRequest& request);  // needs mu_
+  // Releases the oldest leases still waiting for a stream until at most
+  // `keep` wait. Needs mu_.
+  void EvictWaitingLeases(size_t keep);
   void ReleaseLease(std::map<uint64_t, Lease>::iterator it);  // needs mu_
   // Binds the lease to the stream if neither is bound yet; true if they are
   // bound to each other afterwards. Needs mu_.
@@ -185,6 +205,9 @@ class LearnerHub {
   std::map<uint64_t, uint64_t> lease_of_stream_;  // stream id -> the lease it holds
   uint64_t next_stream_id_ = 0;
   std::set<int> used_slots_;
+  // Seed streams of leases that ended before any of their chunks was queued:
+  // nothing trained on their episodes, so the next lease may take them.
+  std::set<uint32_t> unused_seed_streams_;
   std::set<WeightsWatcher*> watchers_;
   std::shared_ptr<const PublishedWeights> current_;
   int64_t version_;

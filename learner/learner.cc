@@ -230,6 +230,15 @@ absl::Status Learner::Prepare() {
   leases_issued_ = state.leases_issued;
   CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(dir + "/config.textproto", ConfigToText(config_)));
   CROWDRL_RETURN_IF_ERROR(WriteState());
+  // summary.json describes a learner that exited; one left by an earlier
+  // process would describe fewer updates than curves.csv, should this one
+  // die without writing its own (a second SIGTERM, a kill).
+  std::error_code stale;
+  std::filesystem::remove(dir + "/summary.json", stale);
+  if (stale) {
+    return absl::InternalError(
+        absl::StrCat("cannot remove the previous ", dir, "/summary.json: ", stale.message()));
+  }
 
   HubOptions hub;
   hub.config = config_;
@@ -639,6 +648,9 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
       .Key("chunks_unused_at_stop").Int(static_cast<long long>(parts_.size()))
       .Key("leases_granted").Int(hub.leases_granted)
       .Key("leases_expired").Int(hub.leases_expired)
+      .Key("leases_evicted").Int(hub.leases_evicted)
+      .Key("registers_refused").Int(hub.registers_refused)
+      .Key("seed_streams_reused").Int(hub.seed_streams_reused)
       .Field("last_checkpoint", last_checkpoint_)
       .Key("best_checkpoint_update").Int(best_update_)
       .Field("best_mean_return", best_update_ >= 0 ? best_.best() : std::nan(""))

@@ -2,6 +2,8 @@
 
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/codegen/proto_utils.h>
+#include <grpcpp/support/byte_buffer.h>
 
 #include <algorithm>
 #include <chrono>
@@ -23,6 +25,11 @@ constexpr char kServiceName[] = "crowdrl.v1.Learner";
 grpc::Status ToGrpc(const absl::Status& s) {
   return grpc::Status(static_cast<grpc::StatusCode>(s.code()), std::string(s.message()));
 }
+
+// StreamTrajectories is served raw (bytes in, bytes out) so that bytes that
+// do not decode as a TrajectoryChunk are seen, refused and counted: a typed
+// reactor would see them only as the end of the stream.
+using RawBidiReactor = grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>;
 
 class TrajectoryStream;
 
@@ -51,7 +58,7 @@ class AckChannel final : public AckSink {
   std::mutex mu_;
   TrajectoryStream* stream_;
   LearnerHub* hub_;
-  std::deque<v1::ChunkAck> pending_;
+  std::deque<grpc::ByteBuffer> pending_;  // serialized acks
   bool overflowed_ = false;  // more than kMaxPendingAcks waited: no more acks or reads
   bool writing_ = false;
   bool reads_done_ = false;
@@ -60,8 +67,7 @@ class AckChannel final : public AckSink {
   bool finished_ = false;
 };
 
-class TrajectoryStream final
-    : public grpc::ServerBidiReactor<v1::TrajectoryChunk, v1::ChunkAck> {
+class TrajectoryStream final : public RawBidiReactor {
  public:
   TrajectoryStream(grpc::CallbackServerContext* context, LearnerHub* hub) : hub_(hub) {
     const auto& metadata = context->client_metadata();
@@ -81,11 +87,15 @@ class TrajectoryStream final
       channel_->ReadsDone();
       return;
     }
-    const int64_t bytes = static_cast<int64_t>(incoming_.ByteSizeLong());
+    const int64_t bytes = static_cast<int64_t>(incoming_.Length());
     v1::TrajectoryChunk chunk;
-    chunk.Swap(&incoming_);
-    const int64_t sequence = chunk.sequence();
-    const absl::Status status = hub_->Submit(std::move(chunk), bytes, channel_, stream_id_);
+    const bool decoded =
+        grpc::SerializationTraits<v1::TrajectoryChunk>::Deserialize(&incoming_, &chunk).ok();
+    incoming_.Clear();
+    const int64_t sequence = decoded ? chunk.sequence() : -1;
+    const absl::Status status = decoded
+                                    ? hub_->Submit(std::move(chunk), bytes, channel_, stream_id_)
+                                    : hub_->RefuseUndecodable(bytes);
     if (!status.ok()) {
       v1::ChunkAck ack;
       ack.set_sequence(sequence);
@@ -109,7 +119,7 @@ class TrajectoryStream final
   LearnerHub* hub_;
   uint64_t stream_id_ = 0;  // the hub's name for this stream
   std::shared_ptr<AckChannel> channel_;
-  v1::TrajectoryChunk incoming_;
+  grpc::ByteBuffer incoming_;
 };
 
 void AckChannel::Send(const v1::ChunkAck& ack) {
@@ -125,7 +135,12 @@ void AckChannel::Send(const v1::ChunkAck& ack) {
     hub_->CountStreamCut("unread_acks");
     return;
   }
-  pending_.push_back(ack);
+  grpc::ByteBuffer serialized;
+  bool own_buffer = false;
+  if (!grpc::SerializationTraits<v1::ChunkAck>::Serialize(ack, &serialized, &own_buffer).ok()) {
+    return;  // an ack of a few scalars always serializes
+  }
+  pending_.push_back(std::move(serialized));
   if (writing_) return;
   StartWriteOrFinish(lock);
 }
@@ -133,7 +148,7 @@ void AckChannel::Send(const v1::ChunkAck& ack) {
 void AckChannel::StartWriteOrFinish(std::unique_lock<std::mutex>& lock) {
   if (!pending_.empty() && !failed_ && !cancelled_) {
     writing_ = true;
-    const v1::ChunkAck* next = &pending_.front();  // deque: stable while we push back
+    const grpc::ByteBuffer* next = &pending_.front();  // deque: stable while we push back
     TrajectoryStream* stream = stream_;
     lock.unlock();
     stream->StartWrite(next);
@@ -287,7 +302,10 @@ class RefusedCall final : public Reactor {
 
 }  // namespace
 
-class LearnerServer::Service final : public v1::Learner::CallbackService {
+class LearnerServer::Service final
+    : public v1::Learner::WithCallbackMethod_Register<
+          v1::Learner::WithRawCallbackMethod_StreamTrajectories<
+              v1::Learner::WithCallbackMethod_WatchPolicy<v1::Learner::Service>>> {
  public:
   Service(LearnerHub* hub, const ServerSecurity* security) : hub_(hub), security_(security) {}
 
@@ -310,13 +328,9 @@ class LearnerServer::Service final : public v1::Learner::CallbackService {
     return reactor;
   }
 
-  grpc::ServerBidiReactor<v1::TrajectoryChunk, v1::ChunkAck>* StreamTrajectories(
-      grpc::CallbackServerContext* context) override {
+  RawBidiReactor* StreamTrajectories(grpc::CallbackServerContext* context) override {
     const absl::Status allowed = Check(*context);
-    if (!allowed.ok()) {
-      return new RefusedCall<grpc::ServerBidiReactor<v1::TrajectoryChunk, v1::ChunkAck>>(
-          ToGrpc(allowed));
-    }
+    if (!allowed.ok()) return new RefusedCall<RawBidiReactor>(ToGrpc(allowed));
     return new TrajectoryStream(context, hub_);
   }
 

@@ -342,6 +342,39 @@ TEST(FaultsTest, CorruptNewestCheckpointFallsBackToThePreviousOne) {
       << none.err;
 }
 
+// Issue 14 item 8: a resumed run that dies without writing its summary (a
+// second SIGTERM exits at once) must not leave the previous process's
+// summary.json beside a longer curves.csv.
+TEST(FaultsTest, AResumedRunThatDiesLeavesNoStaleSummary) {
+  const std::string dir = MakeTempDir("stale_summary");
+  const std::vector<std::string> args =
+      Quick({"train", "--actors=1", "--skip_eval", "--run_dir=" + dir},
+            {"ppo.total_env_steps=2400", "checkpoint.every_updates=2"});
+  const CommandResult first = RunCrowdrl(args, 240);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_EQ(Num(ReadJson(dir + "/summary.json"), "updates"), 5);
+
+  std::vector<std::string> resume =
+      Quick({"train", "--actors=1", "--skip_eval", "--run_dir=" + dir, "--resume"},
+            {"ppo.total_env_steps=100000000", "checkpoint.every_updates=2"});
+  auto train = ChildProcess::Start(resume, dir + "/resume.log");
+  ASSERT_TRUE(WaitFor([&] { return ReadCurves(dir).size() >= 8; }, 180))
+      << Tail(dir + "/resume.log");
+  EXPECT_FALSE(fs::exists(dir + "/summary.json")) << "the first process's summary is still there";
+  train->Signal(SIGTERM);
+  train->Signal(SIGTERM);
+  const std::optional<int> code = train->Wait(60);
+  ASSERT_TRUE(code.has_value());
+  // Either it died at the second signal (no summary) or it had finished
+  // stopping in between (a summary of this process).
+  if (fs::exists(dir + "/summary.json")) {
+    EXPECT_EQ(Num(ReadJson(dir + "/summary.json"), "updates"),
+              static_cast<double>(ReadCurves(dir).size()));
+  } else {
+    EXPECT_EQ(*code, 128 + SIGTERM);
+  }
+}
+
 // Starts a learner (sync, one actor fills an update) and an actor; returns
 // once checkpoint 2 exists.
 struct RunningPair {

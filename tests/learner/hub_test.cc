@@ -52,12 +52,66 @@ TEST(HubTest, LeasesHaveDistinctSlotsAndSeedStreams) {
   EXPECT_EQ(a->config().env().human_num(), 3);
   EXPECT_EQ(persisted, (std::vector<uint64_t>{6, 7}));
 
-  // The slot of a closed stream is reused, its seed stream never.
-  hub.StreamClosed(hub.StreamOpened(a->lease_id()));
+  // The slot of a closed stream is reused; its seed stream only when no
+  // chunk of the lease was taken (nothing trained on those episodes).
+  auto sink = std::make_shared<RecordingSink>();
+  const uint64_t a_stream = hub.StreamOpened(a->lease_id());
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *a, 0, 3), 1, sink, a_stream));
+  hub.StreamClosed(a_stream);
+  hub.StreamClosed(hub.StreamOpened(b->lease_id()));
   auto c = hub.Register(Request("c"));
-  ASSERT_TRUE(c.ok());
+  auto d = hub.Register(Request("d"));
+  ASSERT_TRUE(c.ok() && d.ok());
   EXPECT_EQ(c->actor_slot(), 0);
-  EXPECT_EQ(c->seed_stream(), 7u);
+  EXPECT_EQ(c->seed_stream(), 6u);  // b's: b sent nothing
+  EXPECT_EQ(d->actor_slot(), 1);
+  EXPECT_EQ(d->seed_stream(), 7u);  // new; a's 5 was trained on
+  EXPECT_EQ(persisted, (std::vector<uint64_t>{6, 7, 8}));
+  EXPECT_EQ(hub.counters().seed_streams_reused, 1);
+}
+
+// 3,000 Registers that never stream (issue 14): at most kMaxWaitingLeases
+// wait at a time, the rest evicted oldest first, and their seed streams come
+// back, so the run's seed streams are not used up and a real actor still
+// gets a fresh one. Live leases are capped as a whole.
+TEST(HubTest, ARegisterFloodCannotUseUpSeedStreamsOrLeases) {
+  HubOptions o = Options();
+  LearnerHub hub(o);
+  uint32_t highest_stream = 0;
+  for (int i = 0; i < 3000; ++i) {
+    auto lease = hub.Register(Request(absl::StrCat("flood-", i)));
+    ASSERT_TRUE(lease.ok()) << i << ": " << lease.status();
+    highest_stream = std::max(highest_stream, lease->seed_stream());
+  }
+  EXPECT_EQ(hub.counters().live_leases, static_cast<int>(kMaxWaitingLeases));
+  EXPECT_EQ(hub.counters().leases_evicted, 3000 - static_cast<int64_t>(kMaxWaitingLeases));
+  EXPECT_LT(highest_stream, kMaxWaitingLeases);
+  auto real = hub.Register(Request("real"));
+  ASSERT_TRUE(real.ok());
+  EXPECT_LT(real->seed_stream(), kMaxWaitingLeases);
+  const uint64_t real_stream = hub.StreamOpened(real->lease_id());
+  CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *real, 0, 3), 1, std::make_shared<RecordingSink>(),
+                               real_stream));
+
+  // Leases held by streams count against kMaxLiveLeases.
+  std::vector<uint64_t> streams;
+  absl::Status refused;
+  for (size_t i = 0; i < kMaxLiveLeases + 1 && refused.ok(); ++i) {
+    auto lease = hub.Register(Request(absl::StrCat("held-", i)));
+    if (!lease.ok()) {
+      refused = lease.status();
+      break;
+    }
+    streams.push_back(hub.StreamOpened(lease->lease_id()));
+  }
+  EXPECT_EQ(refused.code(), absl::StatusCode::kResourceExhausted);
+  EXPECT_EQ(LearnerHub::ReasonOf(refused), "too_many_leases");
+  EXPECT_EQ(hub.counters().live_leases, static_cast<int>(kMaxLiveLeases));
+  EXPECT_EQ(hub.counters().registers_refused, 1);
+  for (const uint64_t s : streams) hub.StreamClosed(s);
+  // The real actor's lease survived all of it.
+  EXPECT_EQ(hub.StreamingLeaseEnvs().count(real->lease_id()), 1u);
+  hub.StreamClosed(real_stream);
 }
 
 TEST(HubTest, BadRegistrationsAreRefused) {

@@ -7,7 +7,9 @@
 // docs/reliability.md).
 #include "learner/server.h"
 
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
+#include <grpcpp/impl/codegen/proto_utils.h>
 
 #include <atomic>
 #include <chrono>
@@ -172,6 +174,88 @@ TEST(LearnerServerTest, ConcurrentClientsStreamWatchAndCancel) {
   EXPECT_GE(c.chunks_received, kClients * kChunksPerClient);
   EXPECT_EQ(c.chunks_rejected, 0);
   EXPECT_EQ(c.leases_granted, kClients + 1);
+  (*server)->Shutdown(1.0);
+}
+
+// Bytes that are no TrajectoryChunk (issue 14 item 8) are refused with an ack
+// saying "undecodable" and counted; the stream stays usable.
+TEST(LearnerServerTest, UndecodableBytesAreRefusedCountedAndTheStreamGoesOn) {
+  const HubOptions o = Options();
+  LearnerHub hub(o);
+  absl::StatusOr<std::unique_ptr<LearnerServer>> server =
+      LearnerServer::Start("127.0.0.1:0", &hub, nullptr);
+  ASSERT_TRUE(server.ok()) << server.status();
+  auto channel = grpc::CreateChannel(absl::StrCat("127.0.0.1:", (*server)->port()),
+                                     grpc::InsecureChannelCredentials());
+  v1::Lease lease;
+  {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
+    v1::RegisterRequest request;
+    request.set_actor_id("raw-client");
+    ASSERT_TRUE(v1::Learner::NewStub(channel)->Register(&context, request, &lease).ok());
+  }
+  grpc::GenericStub stub(channel);
+  grpc::CompletionQueue cq;
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  context.AddMetadata(kLeaseMetadataKey, absl::StrCat(lease.lease_id()));
+  auto tag = [](intptr_t i) { return reinterpret_cast<void*>(i); };
+  auto completed = [&](void* want) {
+    void* got = nullptr;
+    bool ok = false;
+    const auto r =
+        cq.AsyncNext(&got, &ok, std::chrono::system_clock::now() + std::chrono::seconds(20));
+    return r == grpc::CompletionQueue::GOT_EVENT && got == want && ok;
+  };
+  std::unique_ptr<grpc::GenericClientAsyncReaderWriter> call =
+      stub.PrepareCall(&context, "/crowdrl.v1.Learner/StreamTrajectories", &cq);
+  call->StartCall(tag(1));
+  ASSERT_TRUE(completed(tag(1)));
+
+  const char garbage[] = {'\xff', '\xff', '\xff', '\xff', '\x01'};
+  grpc::Slice slice(garbage, sizeof garbage);
+  grpc::ByteBuffer bytes(&slice, 1);
+  call->Write(bytes, tag(2));
+  ASSERT_TRUE(completed(tag(2)));
+  grpc::ByteBuffer reply;
+  call->Read(&reply, tag(3));
+  ASSERT_TRUE(completed(tag(3)));
+  v1::ChunkAck ack;
+  ASSERT_TRUE(grpc::SerializationTraits<v1::ChunkAck>::Deserialize(&reply, &ack).ok());
+  EXPECT_FALSE(ack.accepted());
+  EXPECT_EQ(ack.reason(), "undecodable");
+  EXPECT_EQ(ack.code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_EQ(ack.sequence(), -1);
+
+  // A real chunk on the same stream still goes through.
+  grpc::ByteBuffer chunk;
+  bool own = false;
+  ASSERT_TRUE(grpc::SerializationTraits<v1::TrajectoryChunk>::Serialize(
+                  Chunk(o, lease, 0, o.initial_version), &chunk, &own)
+                  .ok());
+  call->Write(chunk, tag(4));
+  ASSERT_TRUE(completed(tag(4)));
+  QueuedChunk queued;
+  EXPECT_TRUE(hub.Pop(&queued, std::chrono::seconds(20)));
+  EXPECT_EQ(queued.chunk.sequence(), 0);
+
+  const HubCounters c = hub.counters();
+  EXPECT_EQ(c.chunks_received, 2);
+  EXPECT_EQ(c.chunks_rejected, 1);
+  EXPECT_EQ(c.rejected_by_reason.at("undecodable"), 1);
+  call->WritesDone(tag(5));
+  ASSERT_TRUE(completed(tag(5)));
+  grpc::Status status;
+  call->Finish(&status, tag(6));
+  ASSERT_TRUE(completed(tag(6)));
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  call.reset();
+  cq.Shutdown();
+  void* ignored_tag = nullptr;
+  bool ignored_ok = false;
+  while (cq.Next(&ignored_tag, &ignored_ok)) {
+  }
   (*server)->Shutdown(1.0);
 }
 
