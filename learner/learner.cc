@@ -100,23 +100,6 @@ std::string Num(double v) {
 }
 std::string Opt(bool defined, double v) { return defined ? Num(v) : std::string(); }
 
-// Outcome counts and summed return of some episodes. Kinds outside the enum
-// never get here (chunk validation refuses them) and would count as nothing.
-struct OutcomeCounts {
-  double reach_goal = 0, collision = 0, timeout = 0, returns = 0;
-};
-template <typename Episodes>
-OutcomeCounts CountOutcomes(const Episodes& episodes) {
-  OutcomeCounts c;
-  for (const v1::EpisodeOutcome& e : episodes) {
-    c.returns += e.episode_return();
-    if (e.kind() == v1::EpisodeOutcome::KIND_REACH_GOAL) c.reach_goal += 1;
-    if (e.kind() == v1::EpisodeOutcome::KIND_COLLISION) c.collision += 1;
-    if (e.kind() == v1::EpisodeOutcome::KIND_TIMEOUT) c.timeout += 1;
-  }
-  return c;
-}
-
 std::string BestPath(const std::string& run_dir) { return CheckpointDir(run_dir) + "/best.pt"; }
 std::string BestInfoPath(const std::string& run_dir) {
   return CheckpointDir(run_dir) + "/best.json";
@@ -150,6 +133,10 @@ Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::Ac
       options_(std::move(options)),
       ppo_(net, config.ppo(), config.seed(),
            UpdateThreads(config.ppo(), config.distributed().mode() == "sync")),
+      assembler_(
+          config,
+          [this](RolloutBatch* batch, uint64_t lease) { ppo_.ScaleRewards(batch, lease); },
+          [this] { return hub_->StreamingLeaseEnvs(); }),
       best_(config.checkpoint().best_window()) {}
 
 Learner::~Learner() {
@@ -335,69 +322,17 @@ void Learner::Drop(const QueuedChunk& q, const std::string& reason) {
 }
 
 void Learner::Process(QueuedChunk q) {
-  const v1::TrajectoryChunk& c = q.chunk;
-  const int64_t lag = counters_.policy_version - c.policy_version();
-  const int64_t envs = c.actions().shape(1);
-  const int64_t wanted = config_.ppo().num_envs();
-  // Sync: a chunk that would overfill the batch gives its first envs, so a
-  // batch always completes once enough envs arrived, whatever K each actor
-  // (or a stranger) runs; the rest of that chunk is dropped.
-  int64_t take = envs;
-  if (config_.distributed().mode() == "sync") {
-    if (lag > 0) return Drop(q, "stale_version");
-    take = std::min(envs, wanted - batch_envs_);
-    if (take <= 0) return Drop(q, "surplus");
-  } else if (lag > config_.distributed().max_policy_lag()) {
-    return Drop(q, "stale_version");
-  }
-  Part part;
-  part.slot = c.actor_slot();
-  part.lag = lag;
-  part.batch = policy::DecodeChunk(c);
-  ppo_.ScaleRewards(&part.batch, c.lease_id());  // all K envs: the scaler tracks each
-  if (take < envs) {
-    part.batch = policy::FirstEnvs(part.batch, take);
-    partial_chunks_ += 1;
-  }
-  part.episodes.assign(c.episodes().begin(), c.episodes().end());
-  parts_.push_back(std::move(part));
-  batch_envs_ += take;
+  const BatchAssembler::Decision d = assembler_.Add(q.chunk, counters_.policy_version);
+  if (!d.used) return Drop(q, d.drop_reason);
   chunks_used_ += 1;
-  // Sync: if the other live actors cannot fill the batch, ask this one for
-  // another chunk with the same weights (fewer actors x K than ppo.num_envs).
-  bool send_more = false;
-  if (config_.distributed().mode() == "sync" && batch_envs_ < wanted) {
-    delivered_.insert(c.lease_id());
-    int64_t expected = 0;
-    for (const auto& [lease, k] : hub_->StreamingLeaseEnvs()) {
-      if (delivered_.count(lease) == 0) expected += k;
-    }
-    send_more = batch_envs_ + expected < wanted;
-  }
-  Ack(q, true, 0, "", config_.ppo().num_steps() * take, send_more);
+  Ack(q, true, 0, "", config_.ppo().num_steps() * d.envs_taken, d.send_more);
 }
 
 absl::Status Learner::Update() {
-  if (config_.distributed().mode() == "sync") {
-    // Arrival order depends on timing; slot order does not.
-    std::stable_sort(parts_.begin(), parts_.end(),
-                     [](const Part& a, const Part& b) { return a.slot < b.slot; });
-  }
-  std::vector<RolloutBatch> batches;
-  std::vector<v1::EpisodeOutcome> episodes;
-  std::vector<int64_t> lags;
-  double lag_sum = 0.0;
-  for (Part& p : parts_) {
-    batches.push_back(std::move(p.batch));
-    episodes.insert(episodes.end(), p.episodes.begin(), p.episodes.end());
-    lags.push_back(p.lag);
-    lag_sum += static_cast<double>(p.lag);
-  }
-  const int chunks = static_cast<int>(parts_.size());
-  parts_.clear();
-  delivered_.clear();
-  batch_envs_ = 0;
-  const RolloutBatch batch = policy::ConcatEnvs(batches);
+  BatchAssembler::Batch taken = assembler_.Take();
+  const RolloutBatch& batch = taken.rollout;
+  std::vector<v1::EpisodeOutcome>& episodes = taken.episodes;
+  const int chunks = taken.chunks;
   ppo_.SetLearningRate(ppo_.LearningRate(counters_.env_steps));
   const PpoStats stats = ppo_.Update(batch);
   if (stats.skipped) {
@@ -427,7 +362,7 @@ absl::Status Learner::Update() {
   Publish();
   CROWDRL_RETURN_IF_ERROR(MaybeWriteBest());
   CROWDRL_RETURN_IF_ERROR(WriteState());
-  CROWDRL_RETURN_IF_ERROR(AppendCurve(stats, episodes, lag_sum / std::max(1, chunks), chunks));
+  CROWDRL_RETURN_IF_ERROR(AppendCurve(stats, episodes, taken.mean_lag, chunks));
   const int every = config_.checkpoint().every_updates();
   if (every > 0 && counters_.updates % every == 0) CROWDRL_RETURN_IF_ERROR(WriteCheckpoint());
 
@@ -463,7 +398,7 @@ absl::Status Learner::Update() {
     m.learning_rate = stats.lr;
     m.explained_variance = stats.explained_variance;
     m.update_seconds = stats.update_seconds;
-    m.lags = std::move(lags);
+    m.lags = std::move(taken.lags);
     m.episodes = std::move(episodes);
     m.success_rate = p.recent_success;
     m.collision_rate = recent_outcomes.collision / recent_n;
@@ -549,7 +484,6 @@ absl::Status Learner::Run() {
   start_ = Clock::now();
   start_env_steps_ = counters_.env_steps;
   const int64_t budget = config_.ppo().total_env_steps();
-  const int64_t wanted = config_.ppo().num_envs();
   const double every_s = config_.checkpoint().every_seconds();
   int64_t updates_here = 0;
   int64_t checkpointed_at = resumed_ ? counters_.updates : -1;
@@ -576,7 +510,7 @@ absl::Status Learner::Run() {
       hub_->ExpireUnstreamedLeases(lease_max_age);
       last_expiry_check = Clock::now();
     }
-    if (batch_envs_ >= wanted) {
+    if (assembler_.full()) {
       status = Update();
       if (!status.ok()) break;
       ++updates_here;
@@ -644,8 +578,8 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
       .Key("chunks_received").Int(hub.chunks_received)
       .Key("bytes_received").Int(hub.bytes_received)
       .Key("chunks_used").Int(chunks_used_)
-      .Key("chunks_partly_used").Int(partial_chunks_)
-      .Key("chunks_unused_at_stop").Int(static_cast<long long>(parts_.size()))
+      .Key("chunks_partly_used").Int(assembler_.partial_chunks())
+      .Key("chunks_unused_at_stop").Int(static_cast<long long>(assembler_.pending_chunks()))
       .Key("leases_granted").Int(hub.leases_granted)
       .Key("leases_expired").Int(hub.leases_expired)
       .Key("leases_evicted").Int(hub.leases_evicted)

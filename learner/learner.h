@@ -34,6 +34,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "crowdrl/v1/config.pb.h"
+#include "learner/batch_assembler.h"
 #include "learner/best_tracker.h"
 #include "learner/checkpoint.h"
 #include "common/file_lock.h"
@@ -151,22 +152,12 @@ class Learner {
   std::chrono::steady_clock::time_point start_, last_checkpoint_time_;
   int64_t start_env_steps_ = 0;
 
-  // The batch being assembled: decoded chunks and what came with them.
-  struct Part {
-    int slot = 0;
-    int64_t lag = 0;
-    RolloutBatch batch;
-    std::vector<v1::EpisodeOutcome> episodes;
-  };
-  std::vector<Part> parts_;
-  int64_t batch_envs_ = 0;
-  std::set<uint64_t> delivered_;  // sync: leases with a chunk in the batch
+  BatchAssembler assembler_;  // the batch being assembled (calls ppo_ and hub_)
 
   std::deque<v1::EpisodeOutcome> recent_;  // last 100 episodes
   BestTracker best_;                        // checkpoint.best_window
   int64_t best_update_ = -1;                // update of checkpoints/best.pt
   int64_t chunks_used_ = 0;
-  int64_t partial_chunks_ = 0;  // sync: chunks of which only the first envs fitted
   std::map<std::string, int64_t> dropped_;
   PpoStats last_stats_;
   mutable std::mutex progress_mu_;  // guards the copy progress() reads

@@ -4,13 +4,13 @@
 # tests/fuzz/corpus/<target>. New inputs go to build-fuzz/corpus/<target>,
 # crashes to build-fuzz/artifacts/; the repository's corpus is only read.
 # Exit 1 when a target crashed, leaked or timed out (docs/reliability.md).
-# Usage: scripts/fuzz.sh [SECONDS] [TARGET ...]   (targets: chunk config csv)
+# Usage: scripts/fuzz.sh [SECONDS] [TARGET ...]   (targets: chunk config csv learner)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
 shift || true
 targets=("$@")
-if [ "${#targets[@]}" -eq 0 ]; then targets=(chunk config csv); fi
+if [ "${#targets[@]}" -eq 0 ]; then targets=(chunk config csv learner); fi
 command -v clang++ >/dev/null || { echo "fuzz: clang++ is not installed (scripts/setup.sh)" >&2; exit 1; }
 
 dir=${FUZZ_BUILD_DIR:-build-fuzz}

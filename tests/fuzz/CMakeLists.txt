@@ -1,5 +1,7 @@
-# Fuzz targets (libFuzzer entry points) for the three parsers of untrusted
-# input: trajectory chunks, run configs and the ORCA CSV. In the default
+# Fuzz targets (libFuzzer entry points) for the parsers of untrusted input:
+# trajectory chunks (up to the hub, and on through the learner loop's batch,
+# PPO update and bookkeeping with a real network), run configs and the ORCA
+# CSV. In the default
 # build each is linked to replay_main.cc and runs its seed corpus as a unit
 # test; with -DCROWDRL_FUZZ=ON under clang (scripts/fuzz.sh) each also becomes
 # a real libFuzzer binary, <name>_fuzzer.
@@ -7,8 +9,9 @@ set(CROWDRL_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 set(fuzz_libs_chunk crowdrl_learner_service crowdrl_common crowdrl_proto)
 set(fuzz_libs_config crowdrl_common)
 set(fuzz_libs_csv crowdrl_common)
+set(fuzz_libs_learner crowdrl_learner)
 
-foreach(name chunk config csv)
+foreach(name chunk config csv learner)
   add_executable(${name}_fuzz_replay ${name}_fuzzer.cc replay_main.cc)
   target_link_libraries(${name}_fuzz_replay PRIVATE ${fuzz_libs_${name}} crowdrl_warnings)
   target_include_directories(${name}_fuzz_replay PRIVATE ${PROJECT_SOURCE_DIR})

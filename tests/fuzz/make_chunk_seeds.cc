@@ -1,9 +1,13 @@
-// Writes the seed corpus of chunk_fuzzer into DIR: serialized chunks for the
-// fuzzer's spec (T 4, K 2, D 12, G 3, lease 1, slot 0, version 2), one
-// well-formed with episodes and variants spoiled one field at a time.
-// Usage: make_chunk_seeds DIR   (the committed corpus is tests/fuzz/corpus/chunk)
+// Writes a seed corpus of chunks into DIR: serialized chunks for T 4, K 2,
+// lease 1, slot 0, version 2 and the given D and G, one well-formed with
+// episodes and variants spoiled one field at a time.
+// Usage: make_chunk_seeds DIR [D G]   (default D 12, G 3: chunk_fuzzer)
+// The committed corpora: tests/fuzz/corpus/chunk (make_chunk_seeds DIR) and
+// tests/fuzz/corpus/learner (make_chunk_seeds DIR 36 128: learner_fuzzer's
+// 2 humans with const_vel and lite's GRU).
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -18,8 +22,10 @@ using crowdrl::v1::TrajectoryChunk;
 
 using crowdrl::testing::FillFloatTensor;
 
+int64_t d = 12, g = 3;  // set from the command line
+
 TrajectoryChunk Good(int64_t sequence) {
-  const int64_t t = 4, k = 2, d = 12, g = 3;
+  const int64_t t = 4, k = 2;
   TrajectoryChunk c;
   c.set_actor_slot(0);
   c.set_lease_id(1);
@@ -50,9 +56,17 @@ TrajectoryChunk Good(int64_t sequence) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s DIR\n", argv[0]);
+  if (argc != 2 && argc != 4) {
+    std::fprintf(stderr, "usage: %s DIR [D G]\n", argv[0]);
     return 2;
+  }
+  if (argc == 4) {
+    d = std::atoll(argv[2]);
+    g = std::atoll(argv[3]);
+    if (d < 2 || g < 1) {
+      std::fprintf(stderr, "D must be at least 2 and G at least 1\n");
+      return 2;
+    }
   }
   const std::string dir = argv[1];
   std::vector<std::pair<std::string, TrajectoryChunk>> seeds;
@@ -66,7 +80,7 @@ int main(int argc, char** argv) {
   }
   {
     TrajectoryChunk c = Good(2);
-    c.mutable_observations()->set_shape(2, 11);
+    c.mutable_observations()->set_shape(2, d - 1);
     seeds.emplace_back("wrong_shape", c);
   }
   {
