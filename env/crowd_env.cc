@@ -370,9 +370,8 @@ StepResult CrowdEnv::Step(const Eigen::Vector2d& raw_action) {
   in.time_step = dt;
   in.timeout = time_ >= params_.time_limit - 1.0;
   double d_min = std::numeric_limits<double>::infinity();
-  double risk = 0.0;
-  const double inv_two_sigma_sq =
-      1.0 / (2.0 * reward_.adaptive.sigma * reward_.adaptive.sigma);
+  risk_speeds_.clear();
+  risk_distances_.clear();
   for (int i = 0; i < n; ++i) {
     const double centre = (humans_[i].position - robot_.position).norm();
     const double surface = centre - humans_[i].radius - robot_.radius;
@@ -381,10 +380,13 @@ StepResult CrowdEnv::Step(const Eigen::Vector2d& raw_action) {
     if (surface <= params_.robot.sensor_range) {
       // Risk field over visible humans (paper Eq. 2): speed and centre
       // distance of the current, pre-move state.
-      risk += humans_[i].velocity.norm() *
-              std::exp(-centre * centre * inv_two_sigma_sq);
+      risk_speeds_.push_back(humans_[i].velocity.norm());
+      risk_distances_.push_back(centre);
     }
   }
+  const double risk = RiskField(risk_speeds_.data(), risk_distances_.data(),
+                                static_cast<int>(risk_speeds_.size()),
+                                reward_.adaptive.sigma);
   in.d_min = d_min;
   in.d_goal = (robot_.position - robot_.goal).norm();
   in.reached_goal = in.d_goal < params_.goal_tolerance;

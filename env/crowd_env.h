@@ -167,6 +167,8 @@ class CrowdEnv {
   std::vector<Eigen::Vector2d> truth_future_;  // [H * K], intrusion metrics
   std::vector<Eigen::Vector2d> roll_pos_, roll_vel_, roll_next_;
   std::vector<int> order_;
+  // Speeds and centre distances of the humans the risk field sees this step.
+  std::vector<double> risk_speeds_, risk_distances_;
   std::vector<float> observation_;
 
   double time_ = 0.0;
