@@ -17,6 +17,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/strip.h"
 #include "cli/commands.h"
 #include "policy/allocator.h"
 
@@ -52,7 +53,7 @@ const std::vector<Command>& Commands() {
        RunActor},
       {{"sim", "scenario"},
        "Print the initial state of one episode as JSON.",
-       {"seed", "humans", "config"},
+       {"seed", "humans", "out", "config"},
        RunSimScenario},
       {{"sim", "rollout"},
        "Run one episode with a scripted robot; one JSON object per step.",
@@ -108,7 +109,7 @@ const std::vector<Command>& Commands() {
       {{"config"},
        "Print the effective config (default < --config < --set) as text "
        "format; --describe_policy prints the network instead.",
-       {"describe_policy", "config"},
+       {"describe_policy", "out", "config"},
        RunConfigCommand},
   };
   return *commands;
@@ -226,6 +227,30 @@ int Main(int argc, char** argv) {
                  CommandName(*command).c_str(),
                  positional[command->words.size() + 1]);
     return 2;
+  }
+  // A flag of another command is a mistake, not something to ignore
+  // (`crowdrl actor --run_dir=x` would otherwise run without it).
+  for (size_t i = 1; i < rest.size(); ++i) {
+    absl::string_view arg = rest[i];
+    if (arg == "--") break;
+    if (!absl::ConsumePrefix(&arg, "--") && !absl::ConsumePrefix(&arg, "-")) continue;
+    std::string name(arg.substr(0, arg.find('=')));
+    const absl::CommandLineFlag* flag = absl::FindCommandLineFlag(name);
+    if (flag == nullptr && absl::StartsWith(name, "no")) {  // --noresume
+      name = name.substr(2);
+      flag = absl::FindCommandLineFlag(name);
+    }
+    if (flag == nullptr || !absl::StrContains(flag->Filename(), "cli/flags.cc")) {
+      continue;  // a value, or one of abseil's own (--flagfile, --undefok, ...)
+    }
+    if (std::find(command->flags.begin(), command->flags.end(), name) == command->flags.end()) {
+      std::fprintf(stderr,
+                   "crowdrl %s: --%s is not a flag of this command; `crowdrl %s --help` lists "
+                   "its flags\n",
+                   CommandName(*command).c_str(), name.c_str(),
+                   CommandName(*command).c_str());
+      return 2;
+    }
   }
   CommandContext context;
   context.overrides = overrides;

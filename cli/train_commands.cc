@@ -535,7 +535,7 @@ absl::Status RunLearner(const CommandContext& context) {
 }
 
 absl::Status RunActor(const CommandContext& context) {
-  if (!context.overrides.empty() || !absl::GetFlag(FLAGS_config).empty()) {
+  if (!context.overrides.empty()) {
     return absl::InvalidArgumentError(
         "an actor takes its config from the learner; pass --config / --set to the learner");
   }

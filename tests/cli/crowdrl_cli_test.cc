@@ -138,6 +138,23 @@ TEST(CrowdrlCliTest, BadInputEndsWithMessageAndExitCodeTwo) {
   EXPECT_NE(RunCrowdrl({"eval", "--no_such_flag=1"}).exit_code, 0);
 }
 
+// A flag of another command is refused, not ignored (issue 17 item 7).
+TEST(CrowdrlCliTest, AFlagOfAnotherCommandIsRefused) {
+  const CommandResult actor = RunCrowdrl({"actor", "--run_dir=/tmp/x", "--learner=127.0.0.1:1"});
+  EXPECT_EQ(actor.exit_code, 2);
+  EXPECT_NE(actor.err.find("crowdrl actor: --run_dir is not a flag of this command; "
+                           "`crowdrl actor --help` lists its flags"),
+            std::string::npos)
+      << actor.err;
+  const CommandResult sim = RunCrowdrl({"sim", "scenario", "--checkpoint=x"});
+  EXPECT_EQ(sim.exit_code, 2);
+  EXPECT_NE(sim.err.find("--checkpoint is not a flag of this command"), std::string::npos)
+      << sim.err;
+  // Its own flags still work, --out among them.
+  EXPECT_EQ(RunCrowdrl({"sim", "scenario", "--seed=3", "--out=/dev/null"}).exit_code, 0);
+  EXPECT_EQ(RunCrowdrl({"config", "--out=/dev/null"}).exit_code, 0);
+}
+
 TEST(CrowdrlCliTest, HelpListsEachCommandsFlags) {
   const CommandResult top = RunCrowdrl({"--help"});
   EXPECT_EQ(top.exit_code, 0);
