@@ -16,9 +16,11 @@ fi
 ctest --output-on-failure -j2 --timeout 600 "$@"
 if [ "$ci_sanitizers" = true ]; then
   # What of the sanitizer runs fits CI's time (docs/reliability.md): ASan +
-  # UBSan on the unit tests that need no LibTorch, TSan on the hub.
+  # UBSan on the unit tests that need no LibTorch, TSan on the hub. The
+  # learner fuzz target links LibTorch: scripts/fuzz.sh runs it under ASan +
+  # UBSan (the slow suite).
   cd "$root"
   SANITIZE_TARGETS="env_test common_test hub_test server_test chunk_fuzz_replay \
-config_fuzz_replay csv_fuzz_replay" scripts/sanitize.sh asan -L unit
+config_fuzz_replay csv_fuzz_replay" scripts/sanitize.sh asan -L unit -E '^FuzzCorpus[.]learner$'
   scripts/sanitize.sh tsan
 fi
