@@ -68,7 +68,6 @@ class BatchAssembler {
   Decision Add(const v1::TrajectoryChunk& chunk, int64_t current_version);
   // ppo.num_envs envs are in (async: possibly up to K - 1 more).
   bool full() const { return envs_ >= wanted_; }
-  int64_t envs() const { return envs_; }
   // Chunks held for the next batch (unused when the run stops now).
   size_t pending_chunks() const { return parts_.size(); }
   // Sync: chunks of which only the first envs fitted, so far.

@@ -96,7 +96,7 @@ TEST(HubTest, ARegisterFloodCannotUseUpSeedStreamsOrLeases) {
   // Leases held by streams count against kMaxLiveLeases.
   std::vector<uint64_t> streams;
   absl::Status refused;
-  for (size_t i = 0; i < kMaxLiveLeases + 1 && refused.ok(); ++i) {
+  for (size_t i = 0; i < kMaxLiveLeases + 1; ++i) {
     auto lease = hub.Register(Request(absl::StrCat("held-", i)));
     if (!lease.ok()) {
       refused = lease.status();
