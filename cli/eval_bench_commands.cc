@@ -59,9 +59,7 @@ absl::Status RunEval(const CommandContext& context) {
     checkpoint = resolved.path;
     checkpoint_kind = resolved.which;
     std::fprintf(stderr, "crowdrl eval: checkpoint %s (%s)\n", checkpoint.c_str(),
-                 checkpoint_kind == "best"     ? "best moving-average training return"
-                 : checkpoint_kind == "newest" ? "newest; the run kept no best.pt"
-                                               : "as given");
+                 resolved.Describe().c_str());
   }
   std::vector<std::string> extra;
   if (!checkpoint.empty() && !absl::GetFlag(FLAGS_robot_policy).empty()) {

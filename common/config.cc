@@ -339,6 +339,20 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.NonNegativeAtMost("checkpoint.every_updates", c.checkpoint().every_updates(), 1e9);
   v.NonNegativeAtMost("checkpoint.every_seconds", c.checkpoint().every_seconds(), kMaxSeconds);
   v.InRange("checkpoint.best_window", c.checkpoint().best_window(), 0, 100000);
+  const v1::CheckpointConfig& ck = c.checkpoint();
+  v.NonNegativeAtMost("checkpoint.validate_every_updates", ck.validate_every_updates(), 1e9);
+  if (ck.validate_every_updates() > 0) {
+    v.InRange("checkpoint.validation_cases", ck.validation_cases(), 1, env::kMaxTestCases);
+    const int64_t first = FirstValidationSeed(ck);
+    // Below the test cases' whole range [1425, 2425), so the checkpoint
+    // chosen on them is never chosen on a test case, whatever eval.cases.
+    const int64_t end = first + ck.validation_cases();
+    v.Rule(end <= env::kTestSeedBase, "checkpoint.validation_first_seed",
+           absl::StrCat("<= ", env::kTestSeedBase,
+                        " - checkpoint.validation_cases (the test cases' seeds start at ",
+                        env::kTestSeedBase, ")"),
+           static_cast<double>(first));
+  }
   const v1::DistributedConfig& d = c.distributed();
   v.OneOf("distributed.mode", d.mode(), {"sync", "async"});
   v.InRange("distributed.max_policy_lag", d.max_policy_lag(), 0, 1000);
@@ -382,6 +396,11 @@ std::string ConfigToText(const v1::RunConfig& config) {
 
 uint32_t FirstEvalSeed(const v1::EvalConfig& config) {
   return config.has_first_seed() ? config.first_seed() : env::kTestSeedBase;
+}
+
+uint32_t FirstValidationSeed(const v1::CheckpointConfig& config) {
+  return config.has_validation_first_seed() ? config.validation_first_seed()
+                                            : env::kValidationSeedBase;
 }
 
 env::EnvParams ToEnvParams(const v1::EnvConfig& c) {

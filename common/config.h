@@ -48,6 +48,8 @@ std::string ConfigToText(const v1::RunConfig& config);
 // ValidateRunConfig.
 // Seed of evaluation case 0: eval.first_seed, or the test cases' 1425.
 uint32_t FirstEvalSeed(const v1::EvalConfig& config);
+// Seed of validation case 0: checkpoint.validation_first_seed, or 425.
+uint32_t FirstValidationSeed(const v1::CheckpointConfig& config);
 
 env::EnvParams ToEnvParams(const v1::EnvConfig& config);
 env::RewardParams ToRewardParams(const v1::RewardConfig& config);

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,16 @@
 #include "absl/strings/str_cat.h"
 
 namespace crowdrl {
+
+absl::Status AppendToFile(const std::string& path, absl::string_view contents) {
+  std::FILE* f = std::fopen(path.c_str(), "a");
+  if (f == nullptr) return absl::InternalError(absl::StrCat("cannot append to ", path));
+  const bool ok = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size();
+  if (std::fclose(f) != 0 || !ok) {
+    return absl::InternalError(absl::StrCat("writing ", path, " failed"));
+  }
+  return absl::OkStatus();
+}
 
 absl::Status WriteFileAtomically(const std::string& path, absl::string_view contents) {
   const std::string tmp = path + ".tmp";

@@ -15,6 +15,8 @@ namespace crowdrl {
 absl::Status WriteFileAtomically(const std::string& path, absl::string_view contents);
 // NOT_FOUND when the file does not exist.
 absl::StatusOr<std::string> ReadFileToString(const std::string& path);
+// Appends `contents` to `path` (created if missing): one row of a CSV log.
+absl::Status AppendToFile(const std::string& path, absl::string_view contents);
 // mkdir -p.
 absl::Status MakeDirectories(const std::string& path);
 

@@ -198,16 +198,32 @@ std::string NewestCheckpoint(const std::string& run_dir) {
   return newest;
 }
 
+std::string ResolvedCheckpoint::Describe() const {
+  if (which == "best") {
+    return selected_by == "validation" ? "best validation success rate"
+                                       : "best moving-average training return";
+  }
+  if (which == "newest") return "newest; the run kept no best.pt";
+  return "as given";
+}
+
 absl::StatusOr<ResolvedCheckpoint> ResolveCheckpoint(const std::string& path) {
   std::error_code ec;
-  if (std::filesystem::is_regular_file(path, ec)) return ResolvedCheckpoint{path, "file"};
+  if (std::filesystem::is_regular_file(path, ec)) return ResolvedCheckpoint{path, "file", ""};
   if (!std::filesystem::is_directory(path, ec)) {
     return absl::NotFoundError(absl::StrCat("checkpoint ", path, " does not exist"));
   }
   const std::string best = path + "/checkpoints/best.pt";
-  if (std::filesystem::is_regular_file(best, ec)) return ResolvedCheckpoint{best, "best"};
+  if (std::filesystem::is_regular_file(best, ec)) {
+    std::string selected_by = "training_return";
+    if (absl::StatusOr<JsonObject> info = ReadJsonObject(path + "/checkpoints/best.json");
+        info.ok() && !info->String("selected_by").empty()) {
+      selected_by = info->String("selected_by");
+    }
+    return ResolvedCheckpoint{best, "best", selected_by};
+  }
   const std::string newest = NewestCheckpoint(path);
-  if (!newest.empty()) return ResolvedCheckpoint{newest, "newest"};
+  if (!newest.empty()) return ResolvedCheckpoint{newest, "newest", ""};
   return absl::NotFoundError(absl::StrCat(
       path, " is a directory without checkpoints/best.pt or checkpoints/ckpt-*.pt"));
 }

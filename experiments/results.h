@@ -89,12 +89,19 @@ std::string NewestCheckpoint(const std::string& run_dir);
 
 // The checkpoint to evaluate for `path`: a file is itself ("file"); a
 // directory (a run directory, a grid cell, a shipped model under models/) is
-// its checkpoints/best.pt when the learner kept one ("best", the highest
-// moving-average training return: checkpoint.best_window), else its newest
-// checkpoint ("newest"). NOT_FOUND naming the path when there is neither.
+// its checkpoints/best.pt when the learner kept one ("best": the highest
+// validation success rate with checkpoint.validate_every_updates, else the
+// highest moving-average training return, checkpoint.best_window), else its
+// newest checkpoint ("newest"). NOT_FOUND naming the path when there is
+// neither.
 struct ResolvedCheckpoint {
   std::string path;
   std::string which;  // "file" | "best" | "newest"
+  // For "best": best.json's selected_by, "validation" or "training_return"
+  // (runs from before validation wrote no selected_by: "training_return").
+  std::string selected_by;
+  // A sentence for logs: which checkpoint this is and why.
+  std::string Describe() const;
 };
 absl::StatusOr<ResolvedCheckpoint> ResolveCheckpoint(const std::string& path);
 

@@ -42,6 +42,7 @@ double SecondsSince(Clock::time_point t) {
 std::string CheckpointDir(const std::string& run_dir) { return run_dir + "/checkpoints"; }
 std::string StatePath(const std::string& run_dir) { return run_dir + "/learner_state.txt"; }
 std::string CurvesPath(const std::string& run_dir) { return run_dir + "/curves.csv"; }
+std::string ValidationPath(const std::string& run_dir) { return run_dir + "/validation.csv"; }
 
 struct PersistedState {
   int64_t version_high = -1;  // -1: no state file
@@ -68,11 +69,11 @@ absl::StatusOr<PersistedState> ReadState(const std::string& path) {
   return state;
 }
 
-// Keeps the header and the rows of updates <= `updates` (a resumed run
-// redoes what came after its checkpoint).
-absl::Status TruncateCurves(const std::string& path, int64_t updates) {
+// Keeps `header` and the rows of updates <= `updates` (a resumed run redoes
+// what came after its checkpoint); the first column is the update.
+absl::Status TruncateCsv(const std::string& path, absl::string_view header, int64_t updates) {
   absl::StatusOr<std::string> text = ReadFileToString(path);
-  std::string kept = absl::StrCat(kCurvesHeader, "\n");
+  std::string kept = absl::StrCat(header, "\n");
   if (text.ok()) {
     bool header = true;
     for (absl::string_view line : absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
@@ -105,19 +106,39 @@ std::string BestInfoPath(const std::string& run_dir) {
   return CheckpointDir(run_dir) + "/best.json";
 }
 
-// The mean return and update recorded in best.json (NOT_FOUND: none yet).
-absl::StatusOr<std::pair<double, int64_t>> ReadBestInfo(const std::string& path) {
+// What best.json records of the selection that chose best.pt.
+struct BestInfo {
+  int64_t update = -1;
+  std::optional<double> mean_return;           // selected_by "training_return"
+  std::optional<ValidationScore> validation;   // selected_by "validation"
+};
+
+// best.json (NOT_FOUND: none yet). A file without a finite score of either
+// kind is DATA_LOSS.
+absl::StatusOr<BestInfo> ReadBestInfo(const std::string& path) {
   absl::StatusOr<std::string> text = ReadFileToString(path);
   if (!text.ok()) return text.status();
   google::protobuf::Struct info;
   const auto& fields = info.fields();
-  if (!google::protobuf::util::JsonStringToMessage(*text, &info).ok() ||
-      !fields.contains("mean_return") || !fields.contains("update") ||
-      !std::isfinite(fields.at("mean_return").number_value())) {
-    return absl::DataLossError(absl::StrCat(path, ": no finite mean_return and update"));
+  auto finite = [&fields](const char* key) {
+    return fields.contains(key) && std::isfinite(fields.at(key).number_value());
+  };
+  if (!google::protobuf::util::JsonStringToMessage(*text, &info).ok() || !finite("update")) {
+    return absl::DataLossError(absl::StrCat(path, ": no update"));
   }
-  return std::make_pair(fields.at("mean_return").number_value(),
-                        static_cast<int64_t>(fields.at("update").number_value()));
+  BestInfo best;
+  best.update = static_cast<int64_t>(fields.at("update").number_value());
+  const bool by_validation = fields.contains("selected_by") &&
+                             fields.at("selected_by").string_value() == "validation";
+  if (by_validation && finite("validation_success_rate") && finite("validation_mean_return")) {
+    best.validation = ValidationScore{fields.at("validation_success_rate").number_value(),
+                                      fields.at("validation_mean_return").number_value()};
+  } else if (!by_validation && finite("mean_return")) {
+    best.mean_return = fields.at("mean_return").number_value();
+  } else {
+    return absl::DataLossError(absl::StrCat(path, ": no finite score of its selected_by"));
+  }
+  return best;
 }
 
 }  // namespace
@@ -137,7 +158,8 @@ Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::Ac
           config,
           [this](RolloutBatch* batch, uint64_t lease) { ppo_.ScaleRewards(batch, lease); },
           [this] { return hub_->StreamingLeaseEnvs(); }),
-      best_(config.checkpoint().best_window()) {}
+      best_(config.checkpoint().best_window()),
+      validator_(config) {}
 
 Learner::~Learner() {
   if (server_ != nullptr) server_->Shutdown(0.0);
@@ -179,20 +201,42 @@ absl::Status Learner::Prepare() {
     CROWDRL_ASSIGN_OR_RETURN(const std::string restored_from, RestoreNewestUsable());
     resumed_ = true;
     last_checkpoint_ = restored_from;
-    CROWDRL_RETURN_IF_ERROR(TruncateCurves(CurvesPath(dir), counters_.updates));
+    CROWDRL_RETURN_IF_ERROR(TruncateCsv(CurvesPath(dir), kCurvesHeader, counters_.updates));
+    if (validator_.enabled()) {
+      CROWDRL_RETURN_IF_ERROR(
+          TruncateCsv(ValidationPath(dir), Validator::CsvHeader(), counters_.updates));
+    }
     std::fprintf(stderr,
                  "crowdrl learner: resuming from %s: update %lld, %lld env steps, version %lld\n",
                  restored_from.c_str(), static_cast<long long>(counters_.updates),
                  static_cast<long long>(counters_.env_steps),
                  static_cast<long long>(counters_.policy_version));
     version = counters_.policy_version;
-    // The best so far stays the bar to beat after a resume.
-    absl::StatusOr<std::pair<double, int64_t>> best = ReadBestInfo(BestInfoPath(dir));
+    // The best so far stays the bar to beat after a resume, when it was
+    // chosen the way this run chooses (a run that turns validation on or off
+    // at resume starts its best afresh).
+    absl::StatusOr<BestInfo> best = ReadBestInfo(BestInfoPath(dir));
     if (best.ok() && std::filesystem::exists(BestPath(dir))) {
-      best_.RestoreBest(best->first);
-      best_update_ = best->second;
-      std::fprintf(stderr, "crowdrl learner: best checkpoint so far: update %lld, mean return %.3f\n",
-                   static_cast<long long>(best_update_), best->first);
+      if (validator_.enabled() && best->validation.has_value()) {
+        best_validation_ = best->validation;
+        best_update_ = best->update;
+        std::fprintf(stderr,
+                     "crowdrl learner: best checkpoint so far: update %lld, validation success "
+                     "rate %.3f\n",
+                     static_cast<long long>(best_update_), best->validation->success_rate);
+      } else if (!validator_.enabled() && best->mean_return.has_value()) {
+        best_.RestoreBest(*best->mean_return);
+        best_update_ = best->update;
+        std::fprintf(stderr,
+                     "crowdrl learner: best checkpoint so far: update %lld, mean return %.3f\n",
+                     static_cast<long long>(best_update_), *best->mean_return);
+      } else {
+        std::fprintf(stderr,
+                     "crowdrl learner: the best checkpoint so far was chosen %s validation; "
+                     "this run selects %s it, so best.pt starts afresh\n",
+                     best->validation.has_value() ? "by" : "without",
+                     validator_.enabled() ? "by" : "without");
+      }
     } else if (!absl::IsNotFound(best.status())) {
       std::fprintf(stderr, "crowdrl learner: warning: %s; the best checkpoint starts afresh\n",
                    std::string(best.status().message()).c_str());
@@ -207,7 +251,12 @@ absl::Status Learner::Prepare() {
     std::error_code ec;
     std::filesystem::remove(BestPath(dir), ec);
     std::filesystem::remove(BestInfoPath(dir), ec);
+    std::filesystem::remove(ValidationPath(dir), ec);
     CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(CurvesPath(dir), absl::StrCat(kCurvesHeader, "\n")));
+    if (validator_.enabled()) {
+      CROWDRL_RETURN_IF_ERROR(
+          WriteFileAtomically(ValidationPath(dir), absl::StrCat(Validator::CsvHeader(), "\n")));
+    }
   }
   // A version this run dir has seen before gets a new number, so chunks made
   // by a previous learner's weights are recognised as stale.
@@ -360,7 +409,12 @@ absl::Status Learner::Update() {
     best_.Add(e.episode_return());
   }
   Publish();
-  CROWDRL_RETURN_IF_ERROR(MaybeWriteBest());
+  // The actors step on with the new weights while the learner validates them.
+  if (validator_.enabled()) {
+    CROWDRL_RETURN_IF_ERROR(MaybeValidate());
+  } else {
+    CROWDRL_RETURN_IF_ERROR(MaybeWriteBest());
+  }
   CROWDRL_RETURN_IF_ERROR(WriteState());
   CROWDRL_RETURN_IF_ERROR(AppendCurve(stats, episodes, taken.mean_lag, chunks));
   const int every = config_.checkpoint().every_updates();
@@ -426,18 +480,55 @@ absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::Episo
       ",", Opt(n > 0, outcomes.returns / n), ",", Opt(n > 0, outcomes.reach_goal / n), ",",
       Opt(n > 0, outcomes.collision / n), ",", Opt(n > 0, outcomes.timeout / n), ",", dropped,
       "\n");
-  const std::string path = CurvesPath(options_.run_dir);
-  std::FILE* f = std::fopen(path.c_str(), "a");
-  if (f == nullptr) return absl::InternalError(absl::StrCat("cannot append to ", path));
-  const bool ok = std::fputs(row.c_str(), f) >= 0;
-  if (std::fclose(f) != 0 || !ok) {
-    return absl::InternalError(absl::StrCat("writing ", path, " failed"));
-  }
-  return absl::OkStatus();
+  return AppendToFile(CurvesPath(options_.run_dir), row);
 }
 
 absl::Status Learner::MaybeWriteBest() {
   if (!best_.TakeImprovement()) return absl::OkStatus();
+  return WriteBest([this](JsonWriter& json) {
+    json.Field("selected_by", std::string("training_return"))
+        .Field("mean_return", best_.best())
+        .Field("window", best_.window());
+  });
+}
+
+absl::Status Learner::MaybeValidate() {
+  // Every N updates, and the final weights too.
+  if (!validator_.Due(counters_.updates) &&
+      counters_.env_steps < config_.ppo().total_env_steps()) {
+    return absl::OkStatus();
+  }
+  const Clock::time_point start = Clock::now();
+  const env::EvalMetrics m = validator_.Run(ppo_.net());
+  const double seconds = SecondsSince(start);
+  CROWDRL_RETURN_IF_ERROR(AppendToFile(
+      ValidationPath(options_.run_dir),
+      Validator::CsvRow(counters_.updates, counters_.env_steps, m, seconds)));
+  const ValidationScore score{m.success_rate, m.mean_return};
+  std::fprintf(stderr,
+               "crowdrl learner: validation at update %lld: SR %.3f, collision %.3f, timeout "
+               "%.3f over %d cases (%.1f s)%s\n",
+               static_cast<long long>(counters_.updates), m.success_rate, m.collision_rate,
+               m.timeout_rate, m.episodes, seconds,
+               !best_validation_.has_value() || BetterValidation(score, *best_validation_)
+                   ? "; the best so far"
+                   : "");
+  if (best_validation_.has_value() && !BetterValidation(score, *best_validation_)) {
+    return absl::OkStatus();
+  }
+  best_validation_ = score;
+  return WriteBest([this, &m](JsonWriter& json) {
+    json.Field("selected_by", std::string("validation"))
+        .Field("validation_success_rate", m.success_rate)
+        .Field("validation_collision_rate", m.collision_rate)
+        .Field("validation_timeout_rate", m.timeout_rate)
+        .Field("validation_mean_return", m.mean_return)
+        .Field("validation_cases", validator_.cases())
+        .Key("validation_first_seed").Int(validator_.first_seed());
+  });
+}
+
+absl::Status Learner::WriteBest(const std::function<void(JsonWriter&)>& score) {
   // Weights only (what eval and render need); best.json after best.pt, both
   // atomic, so a reader sees a complete pair or the previous one.
   CROWDRL_RETURN_IF_ERROR(SaveCheckpoint(BestPath(options_.run_dir), config_, counters_,
@@ -446,10 +537,9 @@ absl::Status Learner::MaybeWriteBest() {
   JsonWriter json;
   json.BeginObject()
       .Key("update").Int(counters_.updates)
-      .Key("env_steps").Int(counters_.env_steps)
-      .Field("mean_return", best_.best())
-      .Field("window", best_.window())
-      .EndObject();
+      .Key("env_steps").Int(counters_.env_steps);
+  score(json);
+  json.EndObject();
   return WriteFileAtomically(BestInfoPath(options_.run_dir), json.str() + "\n");
 }
 
@@ -587,7 +677,11 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
       .Key("seed_streams_reused").Int(hub.seed_streams_reused)
       .Field("last_checkpoint", last_checkpoint_)
       .Key("best_checkpoint_update").Int(best_update_)
-      .Field("best_mean_return", best_update_ >= 0 ? best_.best() : std::nan(""))
+      .Field("best_selected_by", validator_.enabled() ? "validation" : "training_return")
+      .Field("best_mean_return",
+             best_update_ >= 0 && !validator_.enabled() ? best_.best() : std::nan(""))
+      .Field("best_validation_success_rate",
+             best_validation_.has_value() ? best_validation_->success_rate : std::nan(""))
       .Key("dropped").BeginObject();
   for (const auto& [reason, count] : dropped_) json.Key(reason).Int(count);
   json.EndObject().Key("rejected").BeginObject();

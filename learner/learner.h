@@ -7,9 +7,12 @@
 //   config.textproto      the effective run config
 //   curves.csv            one row per update (docs/distributed.md lists the columns)
 //   checkpoints/ckpt-*.pt periodic, on SIGTERM / SIGINT and at the end
-//   checkpoints/best.pt   the weights with the best moving-average training
-//                         return (checkpoint.best_window), no optimizer state;
-//   checkpoints/best.json its update, env steps, mean return and window
+//   checkpoints/best.pt   the weights with the best validation success rate
+//                         (checkpoint.validate_every_updates), else the best
+//                         moving-average training return (best_window); no
+//                         optimizer state
+//   checkpoints/best.json its update, env steps and score (selected_by says which)
+//   validation.csv        one row per validation (checkpoint.validate_every_updates)
 //   learner_state.txt     highest policy version and seed streams ever used,
 //                         so a restarted learner never reuses either
 //   summary.json          counters at exit
@@ -37,7 +40,9 @@
 #include "learner/batch_assembler.h"
 #include "learner/best_tracker.h"
 #include "learner/checkpoint.h"
+#include "learner/validation.h"
 #include "common/file_lock.h"
+#include "common/json_writer.h"
 #include "common/metrics.h"
 #include "learner/hub.h"
 #include "learner/learner_metrics.h"
@@ -124,8 +129,13 @@ class Learner {
   void Drop(const QueuedChunk& q, const std::string& reason);
   absl::Status Update();
   absl::Status WriteCheckpoint();
-  // checkpoints/best.pt and best.json when the moving-average return improved.
+  // checkpoints/best.pt and best.json when the moving-average return improved
+  // (validation off).
   absl::Status MaybeWriteBest();
+  // Validates the current weights when due; best.pt when they score best.
+  absl::Status MaybeValidate();
+  // best.pt, then best.json with `score` (fields of the selection), atomically.
+  absl::Status WriteBest(const std::function<void(JsonWriter&)>& score);
   absl::Status WriteState();
   absl::Status AppendCurve(const PpoStats& stats, const std::vector<v1::EpisodeOutcome>& episodes,
                            double mean_lag, int chunks);
@@ -157,6 +167,8 @@ class Learner {
   std::deque<v1::EpisodeOutcome> recent_;  // last 100 episodes
   BestTracker best_;                        // checkpoint.best_window
   int64_t best_update_ = -1;                // update of checkpoints/best.pt
+  Validator validator_;                     // checkpoint.validate_every_updates
+  std::optional<ValidationScore> best_validation_;  // of best.pt, validation on
   int64_t chunks_used_ = 0;
   std::map<std::string, int64_t> dropped_;
   PpoStats last_stats_;

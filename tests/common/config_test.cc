@@ -126,6 +126,32 @@ TEST(ConfigTest, EvalFirstSeedDrawsHeldOutCasesBelowTheTrainingSeeds) {
             "got 1926");
 }
 
+TEST(ConfigTest, ValidationCasesStayBelowTheTestCases) {
+  const auto config = LoadRunConfig("", {});
+  ASSERT_TRUE(config.ok());
+  EXPECT_EQ(config->checkpoint().validate_every_updates(), 100);
+  EXPECT_EQ(config->checkpoint().validation_cases(), 200);
+  EXPECT_FALSE(config->checkpoint().has_validation_first_seed());
+  EXPECT_EQ(FirstValidationSeed(config->checkpoint()), 425u);
+  EXPECT_EQ(LoadRunConfig("", {"checkpoint.validation_cases=0"}).status().message(),
+            "checkpoint.validation_cases must be in [1, 1000], got 0");
+  // Off: the cases are not looked at.
+  EXPECT_TRUE(
+      LoadRunConfig("", {"checkpoint.validate_every_updates=0", "checkpoint.validation_cases=0"})
+          .ok());
+  // 1225 + 200 = 1425, the first test case: the last allowed set.
+  EXPECT_TRUE(LoadRunConfig("", {"checkpoint.validation_first_seed=1225"}).ok());
+  EXPECT_EQ(LoadRunConfig("", {"checkpoint.validation_first_seed=1226"}).status().message(),
+            "checkpoint.validation_first_seed must be <= 1425 - checkpoint.validation_cases "
+            "(the test cases' seeds start at 1425), got 1226");
+  EXPECT_FALSE(LoadRunConfig("", {"checkpoint.validation_first_seed=2000"}).ok());
+  const auto thousand =
+      LoadRunConfig("", {"checkpoint.validation_first_seed=0", "checkpoint.validation_cases=1000"});
+  EXPECT_TRUE(thousand.ok()) << thousand.status();
+  // A checkpoint can be evaluated on its own validation cases.
+  EXPECT_TRUE(LoadRunConfig("", {"eval.first_seed=425"}).ok());
+}
+
 TEST(ConfigTest, ReturnScalingAndBestWindowAreValidated) {
   const auto config = LoadRunConfig("", {});
   ASSERT_TRUE(config.ok());

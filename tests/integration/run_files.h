@@ -16,9 +16,10 @@
 namespace crowdrl::testing {
 
 // curves.csv as rows of column -> value (empty cells are absent).
-inline std::vector<std::map<std::string, double>> ReadCurves(const std::string& run_dir) {
+// The rows of a CSV file with a header, numeric cells only; empty when the
+// file does not exist.
+inline std::vector<std::map<std::string, double>> ReadCsv(const std::string& path) {
   std::vector<std::map<std::string, double>> rows;
-  const std::string path = run_dir + "/curves.csv";
   if (!std::filesystem::exists(path)) return rows;
   const std::string text = ReadFileOrDie(path);
   std::vector<std::string> header;
@@ -36,6 +37,10 @@ inline std::vector<std::map<std::string, double>> ReadCurves(const std::string& 
     rows.push_back(row);
   }
   return rows;
+}
+
+inline std::vector<std::map<std::string, double>> ReadCurves(const std::string& run_dir) {
+  return ReadCsv(run_dir + "/curves.csv");
 }
 
 inline google::protobuf::Value ReadJson(const std::string& path) {

@@ -1,5 +1,6 @@
 // Best-checkpoint selection, the lr schedule and return scaling through real
 // `crowdrl train` / `crowdrl eval` processes on loopback.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -22,6 +23,7 @@ std::vector<std::string> TrainArgs(const std::string& dir, int64_t budget) {
           "--set",       "ppo.epochs=2",
           "--set",       absl::StrCat("ppo.total_env_steps=", budget),
           "--set",       "checkpoint.best_window=5",
+          "--set",       "checkpoint.validate_every_updates=0",
           "--set",       "checkpoint.every_updates=4",
           "--set",       "ppo.lr=0.001",
           "--set",       "ppo.linear_lr_decay=true",
@@ -97,6 +99,84 @@ TEST(TrainingOptionsTest, BestCheckpointKeptAcrossResumeAndEvalTakesIt) {
       << validation.out;
   EXPECT_TRUE(absl::StrContains(validation.err, "(as given)"))
       << validation.err;
+}
+
+// checkpoint.validate_every_updates: best.pt is the weights that scored the
+// highest validation success rate, validation.csv holds every validation, and
+// both survive a resume.
+TEST(TrainingOptionsTest, ValidationChoosesBestAndSurvivesResume) {
+  const std::string dir = MakeTempDir("validation_best");
+  auto args = [&dir](int64_t budget) {
+    std::vector<std::string> a = TrainArgs(dir, budget);
+    for (const char* s : {"checkpoint.validate_every_updates=4", "checkpoint.validation_cases=6"}) {
+      a.push_back("--set");
+      a.push_back(s);
+    }
+    return a;
+  };
+  const CommandResult first = RunCrowdrl(args(4800), 240);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  // Updates 4 and 8, and the final weights at 10.
+  auto rows = ReadCsv(dir + "/validation.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  const double expected_updates[] = {4, 8, 10};
+  int best_row = 0;
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(rows[i].at("update"), expected_updates[i]);
+    EXPECT_EQ(rows[i].at("env_steps"), 480 * expected_updates[i]);
+    EXPECT_EQ(rows[i].at("cases"), 6);
+    EXPECT_NEAR(rows[i].at("success_rate") + rows[i].at("collision_rate") +
+                    rows[i].at("timeout_rate"),
+                1.0, 1e-8);
+    // The first of equal scores stays best: only a strictly better one replaces it.
+    const auto& b = rows[best_row];
+    if (rows[i].at("success_rate") > b.at("success_rate") ||
+        (rows[i].at("success_rate") == b.at("success_rate") &&
+         rows[i].at("mean_return") > b.at("mean_return"))) {
+      best_row = i;
+    }
+  }
+  auto best = ReadJson(dir + "/checkpoints/best.json");
+  EXPECT_EQ(Field(best, "selected_by").string_value(), "validation");
+  EXPECT_EQ(Num(best, "update"), rows[best_row].at("update"));
+  EXPECT_NEAR(Num(best, "validation_success_rate"), rows[best_row].at("success_rate"), 1e-8);
+  EXPECT_EQ(Num(best, "validation_cases"), 6);
+  EXPECT_EQ(Num(best, "validation_first_seed"), 425);
+  EXPECT_EQ(Num(ReadJson(dir + "/summary.json"), "best_checkpoint_update"),
+            rows[best_row].at("update"));
+
+  // The validation run matches an eval of the same weights on the same cases.
+  const std::string ckpt = dir + "/checkpoints/ckpt-000000010.pt";
+  ASSERT_TRUE(std::filesystem::exists(ckpt));
+  const CommandResult eval = RunCrowdrl({"eval", "--checkpoint=" + ckpt, "--cases=6",
+                                         "--first_seed=425", "--out=" + dir + "/val10.json"},
+                                        120);
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const auto results = Field(ReadJson(dir + "/val10.json"), "results").list_value();
+  ASSERT_EQ(results.values_size(), 1);
+  EXPECT_NEAR(Num(results.values(0), "success_rate"), rows[2].at("success_rate"), 1e-8);
+  EXPECT_NEAR(Num(results.values(0), "mean_return"), rows[2].at("mean_return"), 1e-6);
+
+  // A resume keeps the rows up to its checkpoint and the bar to beat.
+  std::vector<std::string> resume = args(9600);
+  resume.push_back("--resume");
+  const CommandResult second = RunCrowdrl(resume, 240);
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  EXPECT_TRUE(absl::StrContains(second.err, "best checkpoint so far: update ")) << second.err;
+  rows = ReadCsv(dir + "/validation.csv");
+  ASSERT_EQ(rows.size(), 6u);  // 4, 8, 10, then 12, 16, 20
+  EXPECT_EQ(rows[3].at("update"), 12);
+  EXPECT_EQ(rows[5].at("update"), 20);
+  best = ReadJson(dir + "/checkpoints/best.json");
+  double top = -1;
+  for (const auto& r : rows) top = std::max(top, r.at("success_rate"));
+  EXPECT_NEAR(Num(best, "validation_success_rate"), top, 1e-8);
+
+  const CommandResult picked =
+      RunCrowdrl({"eval", "--checkpoint=" + dir, "--cases=2", "--humans=5"}, 120);
+  ASSERT_EQ(picked.exit_code, 0) << picked.err;
+  EXPECT_TRUE(absl::StrContains(picked.err, "best.pt (best validation success rate)"))
+      << picked.err;
 }
 
 TEST(TrainingOptionsTest, EvalOfADirectoryWithoutCheckpointsSaysSo) {

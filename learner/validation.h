@@ -1,0 +1,60 @@
+// Validation during training (checkpoint.validate_every_updates): every N
+// updates the deterministic policy runs on held-out cases exactly as
+// `crowdrl eval` runs it (env::RunEpisodes, policy::LearnedRobotPolicy), and
+// its success rate is what best.pt is chosen by. The cases are seeds
+// checkpoint.validation_first_seed + k (425 + k unless set), disjoint from
+// the test cases by config validation, so selecting a checkpoint never looks
+// at a test case.
+#ifndef CROWDRL_LEARNER_VALIDATION_H_
+#define CROWDRL_LEARNER_VALIDATION_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "crowdrl/v1/config.pb.h"
+#include "env/evaluate.h"
+#include "env/params.h"
+#include "policy/networks.h"
+
+namespace crowdrl::learner {
+
+// What best.pt is ranked by when validation is on.
+struct ValidationScore {
+  double success_rate = 0.0;
+  double mean_return = 0.0;
+};
+// Higher success rate first; equal rates go to the higher mean return.
+bool BetterValidation(const ValidationScore& a, const ValidationScore& b);
+
+class Validator {
+ public:
+  // `config` must have passed ValidateRunConfig.
+  explicit Validator(const v1::RunConfig& config);
+
+  bool enabled() const { return every_ > 0; }
+  // True after every validate_every_updates-th update.
+  bool Due(int64_t updates) const { return every_ > 0 && updates > 0 && updates % every_ == 0; }
+  int cases() const { return static_cast<int>(seeds_.size()); }
+  uint32_t first_seed() const { return seeds_.empty() ? 0 : seeds_.front(); }
+
+  // Runs every validation case with the Gaussian's mean on one thread (the
+  // learner's; the other cores keep the actors stepping). Leaves `net` in
+  // eval mode; the next PPO update puts it back in training mode.
+  env::EvalMetrics Run(const policy::ActorCritic& net) const;
+
+  // validation.csv: its header and one row.
+  static const char* CsvHeader();
+  static std::string CsvRow(int64_t update, int64_t env_steps, const env::EvalMetrics& m,
+                            double seconds);
+
+ private:
+  int every_ = 0;
+  env::EnvParams params_;
+  env::RewardParams reward_;
+  std::vector<uint32_t> seeds_;
+};
+
+}  // namespace crowdrl::learner
+
+#endif  // CROWDRL_LEARNER_VALIDATION_H_
