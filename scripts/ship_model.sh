@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Packages a trained run as a shipped model under models/<row>/: the best
 # checkpoint (weights only, checkpoints/best.pt + best.json), the run's
-# config, its curves thinned to every 20th update, and its evaluation on the
+# config, its validation.csv when it validated during training, its curves thinned to every 20th update, and its evaluation on the
 # 500 test cases at the run's crowd size (eval.json) and across crowd sizes
 # (density.json). `crowdrl eval --checkpoint=models/<row>` and
 # `crowdrl render episode --checkpoint=models/<row>` then work on a fresh clone.
@@ -24,6 +24,8 @@ done
 mkdir -p "$DEST/checkpoints"
 cp "$RUN/checkpoints/best.pt" "$RUN/checkpoints/best.json" "$DEST/checkpoints/"
 cp "$RUN/config.textproto" "$DEST/config.textproto"
+# The validation record that chose best.pt (checkpoint.validate_every_updates).
+if [ -f "$RUN/validation.csv" ]; then cp "$RUN/validation.csv" "$DEST/validation.csv"; fi
 # Every 20th update (and the last): a few hundred kB instead of megabytes.
 awk 'NR == 1 || (NR - 2) % 20 == 0 { print; last = ""; next } { last = $0 } END { if (last != "") print last }' \
   "$RUN/curves.csv" > "$DEST/curves.csv"

@@ -50,7 +50,7 @@ crowdrl_test(server_test unit
   LIBS crowdrl_learner_service crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 crowdrl_test(learner_test unit
   SOURCES policy/networks_test.cc policy/gru_sequence_test.cc policy/rollout_test.cc
-          learner/ppo_test.cc
+          policy/blas_guard_test.cc learner/ppo_test.cc
           learner/checkpoint_test.cc learner/batch_assembler_test.cc
   LIBS crowdrl_learner crowdrl_policy crowdrl_common)
 crowdrl_test(learning_test slow

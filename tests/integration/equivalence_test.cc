@@ -13,10 +13,9 @@
 namespace crowdrl::testing {
 namespace {
 
-TEST(EquivalenceTest, SyncOneActorMatchesInProcessTrainer) {
-  const std::vector<std::string> overrides = {"env.human_num=5", "ppo.epochs=2",
-                                              "ppo.total_env_steps=1440", "seed=7"};
-  const std::string dir = MakeTempDir("equivalence");
+void ExpectRunMatchesInProcessTrainer(const std::vector<std::string>& overrides,
+                                      const std::string& name) {
+  const std::string dir = MakeTempDir(name);
   std::vector<std::string> args = {"train", "--actors=1", "--skip_eval", "--run_dir=" + dir};
   for (const std::string& o : overrides) {
     args.push_back("--set");
@@ -45,6 +44,20 @@ TEST(EquivalenceTest, SyncOneActorMatchesInProcessTrainer) {
     EXPECT_PRED2(near, row.at("explained_variance"), s.explained_variance) << "update " << i + 1;
     EXPECT_EQ(row.at("env_steps"), (*trainer)->counters().env_steps);
   }
+}
+
+TEST(EquivalenceTest, SyncOneActorMatchesInProcessTrainer) {
+  ExpectRunMatchesInProcessTrainer(
+      {"env.human_num=5", "ppo.epochs=2", "ppo.total_env_steps=1440", "seed=7"}, "equivalence");
+}
+
+// Two update threads in both: the same split gives the same sums, run after
+// run. Before policy/blas_guard.h this failed in 4 of 5 runs (concurrent
+// calls into Debian's serial OpenBLAS gave wrong products now and then).
+TEST(EquivalenceTest, TwoUpdateThreadsAreReproducibleRunToRun) {
+  ExpectRunMatchesInProcessTrainer({"env.human_num=5", "ppo.epochs=2", "ppo.total_env_steps=1440",
+                                    "seed=7", "ppo.update_threads=2"},
+                                   "equivalence_two_threads");
 }
 
 }  // namespace

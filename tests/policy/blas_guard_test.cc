@@ -1,0 +1,58 @@
+#include "policy/blas_guard.h"
+
+#include <torch/torch.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include "gtest/gtest.h"
+
+namespace crowdrl::policy {
+namespace {
+
+TEST(BlasGuardTest, LibTorchMatrixProductsGoThroughTheGuard) {
+  torch::manual_seed(1);
+  const torch::Tensor a = torch::randn({64, 48});
+  const torch::Tensor b = torch::randn({48, 32});
+  const torch::Tensor x = torch::randn({48});
+  const int64_t before = GuardedBlasCalls();
+  const torch::Tensor c = torch::mm(a, b);
+  const int64_t after_mm = GuardedBlasCalls();
+  const torch::Tensor y = torch::mv(a, x);
+  const int64_t after_mv = GuardedBlasCalls();
+  EXPECT_GT(after_mm, before) << "torch::mm did not call this binary's sgemm_";
+  EXPECT_GT(after_mv, after_mm) << "torch::mv did not call this binary's sgemv_";
+  // The wrappers pass the real library's results through.
+  EXPECT_NEAR(c[3][5].item<float>(), (a[3] * b.select(1, 5)).sum().item<float>(), 1e-4);
+  EXPECT_NEAR(y[7].item<float>(), (a[7] * x).sum().item<float>(), 1e-4);
+}
+
+// Two threads multiplying at once get exactly the product one thread gets.
+// Without the guard Debian's serial OpenBLAS gave a wrong product in about 1
+// of 100-4,000 calls here (more on an idle machine).
+TEST(BlasGuardTest, ConcurrentProductsEqualTheSerialOne) {
+  torch::manual_seed(2);
+  const torch::Tensor a = torch::rand({96, 96});
+  const torch::Tensor b = torch::rand({96, 96});
+  const torch::Tensor reference = torch::mm(a, b);
+  constexpr int kIterations = 20000;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  std::atomic<int> wrong{0};
+  std::atomic<int> done{0};
+  auto work = [&] {
+    for (int i = 0; i < kIterations && std::chrono::steady_clock::now() < deadline; ++i) {
+      if (!torch::equal(torch::mm(a, b), reference)) wrong.fetch_add(1);
+      done.fetch_add(1);
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 2; ++k) threads.emplace_back(work);
+  for (std::thread& t : threads) t.join();
+  EXPECT_EQ(wrong.load(), 0) << "of " << done.load() << " concurrent products";
+  EXPECT_GT(done.load(), 1000);
+}
+
+}  // namespace
+}  // namespace crowdrl::policy
