@@ -1,22 +1,8 @@
 #include "policy/learned_robot_policy.h"
 
-#include <mutex>
-
 #include "policy/policy.h"
 
 namespace crowdrl::policy {
-namespace {
-
-// Concurrent forward passes from several threads of one process gave
-// run-to-run different results here (Debian's serial OpenBLAS keeps shared
-// buffers), so inference is serialised across all LearnedRobotPolicy objects;
-// env stepping still runs in parallel. docs/policy.md, "Threads".
-std::mutex& InferenceMutex() {
-  static std::mutex* mu = new std::mutex();
-  return *mu;
-}
-
-}  // namespace
 
 LearnedRobotPolicy::LearnedRobotPolicy(ActorCritic net) : net_(std::move(net)) {
   net_->eval();
@@ -37,7 +23,8 @@ Eigen::Vector2d LearnedRobotPolicy::Act(const env::CrowdEnv& env) {
                        torch::kFloat32)
           .clone();
   const torch::Tensor starts = torch::full({1}, episode_start_ ? 1.0f : 0.0f);
-  std::lock_guard<std::mutex> lock(InferenceMutex());
+  // Several of these may run at once on one network (evaluation workers):
+  // inference only reads it, and policy/blas_guard.h keeps the products apart.
   const ActResult r = policy::Act(net_, obs, hidden_, starts, /*deterministic=*/true, nullptr);
   hidden_ = r.hidden;
   episode_start_ = false;

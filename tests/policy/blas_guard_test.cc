@@ -29,9 +29,10 @@ TEST(BlasGuardTest, LibTorchMatrixProductsGoThroughTheGuard) {
   EXPECT_NEAR(y[7].item<float>(), (a[7] * x).sum().item<float>(), 1e-4);
 }
 
-// Two threads multiplying at once get exactly the product one thread gets.
-// Without the guard Debian's serial OpenBLAS gave a wrong product in about 1
-// of 100-4,000 calls here (more on an idle machine).
+// Two threads multiplying at once get exactly the product one thread gets,
+// bit for bit, whichever copy of the library computed it. Unguarded, Debian's
+// serial OpenBLAS gave a wrong product in about 1 of 100-4,000 calls here
+// (more on an idle machine).
 TEST(BlasGuardTest, ConcurrentProductsEqualTheSerialOne) {
   torch::manual_seed(2);
   const torch::Tensor a = torch::rand({96, 96});
@@ -52,6 +53,9 @@ TEST(BlasGuardTest, ConcurrentProductsEqualTheSerialOne) {
   for (std::thread& t : threads) t.join();
   EXPECT_EQ(wrong.load(), 0) << "of " << done.load() << " concurrent products";
   EXPECT_GT(done.load(), 1000);
+  // The overlapping calls ran in a second copy of the library rather than
+  // waiting (a fallback that is correct, but serial).
+  EXPECT_GE(LoadedBlasCopies(), 2);
 }
 
 }  // namespace
