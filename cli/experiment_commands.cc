@@ -34,7 +34,6 @@
 namespace crowdrl::cli {
 namespace {
 
-constexpr uint32_t kFirstTestSeed = 1425;  // CrowdNav++ test case 0
 
 // The config and robot policy of --checkpoint (its stored config) or of
 // --robot_policy (default orca) with --config.
@@ -87,7 +86,7 @@ absl::StatusOr<Scene> LoadScene(const CommandContext& context) {
 
 uint32_t EpisodeSeed() {
   const uint32_t seed = absl::GetFlag(FLAGS_seed);
-  return seed == 0 ? kFirstTestSeed : seed;
+  return seed == 0 ? env::kTestSeedBase : seed;  // CrowdNav++ test case 0
 }
 
 absl::Status RequireSvgOut() {

@@ -26,7 +26,7 @@
 namespace crowdrl::learner {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+using Clock = SteadyClock;
 
 constexpr int kRecentEpisodes = 100;
 constexpr char kCurvesHeader[] =
@@ -34,10 +34,6 @@ constexpr char kCurvesHeader[] =
     "entropy,approx_kl,clip_fraction,grad_norm,explained_variance,lr,update_seconds,chunks,"
     "mean_policy_lag,episodes,mean_return,success_rate,collision_rate,timeout_rate,"
     "dropped_chunks";
-
-double SecondsSince(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 std::string CheckpointDir(const std::string& run_dir) { return run_dir + "/checkpoints"; }
 std::string StatePath(const std::string& run_dir) { return run_dir + "/learner_state.txt"; }
