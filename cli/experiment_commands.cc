@@ -34,7 +34,6 @@
 namespace crowdrl::cli {
 namespace {
 
-
 // The config and robot policy of --checkpoint (its stored config) or of
 // --robot_policy (default orca) with --config.
 struct Scene {

@@ -501,17 +501,13 @@ absl::Status Learner::MaybeValidate() {
       ValidationPath(options_.run_dir),
       Validator::CsvRow(counters_.updates, counters_.env_steps, m, seconds)));
   const ValidationScore score{m.success_rate, m.mean_return};
+  const bool improved = !best_validation_.has_value() || BetterValidation(score, *best_validation_);
   std::fprintf(stderr,
                "crowdrl learner: validation at update %lld: SR %.3f, collision %.3f, timeout "
                "%.3f over %d cases (%.1f s)%s\n",
                static_cast<long long>(counters_.updates), m.success_rate, m.collision_rate,
-               m.timeout_rate, m.episodes, seconds,
-               !best_validation_.has_value() || BetterValidation(score, *best_validation_)
-                   ? "; the best so far"
-                   : "");
-  if (best_validation_.has_value() && !BetterValidation(score, *best_validation_)) {
-    return absl::OkStatus();
-  }
+               m.timeout_rate, m.episodes, seconds, improved ? "; the best so far" : "");
+  if (!improved) return absl::OkStatus();
   best_validation_ = score;
   return WriteBest([this, &m](JsonWriter& json) {
     json.Field("selected_by", std::string("validation"))

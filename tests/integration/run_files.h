@@ -15,9 +15,8 @@
 
 namespace crowdrl::testing {
 
-// curves.csv as rows of column -> value (empty cells are absent).
-// The rows of a CSV file with a header, numeric cells only; empty when the
-// file does not exist.
+// The rows of a CSV file with a header as column -> value (empty cells are
+// absent); empty when the file does not exist.
 inline std::vector<std::map<std::string, double>> ReadCsv(const std::string& path) {
   std::vector<std::map<std::string, double>> rows;
   if (!std::filesystem::exists(path)) return rows;
@@ -39,6 +38,7 @@ inline std::vector<std::map<std::string, double>> ReadCsv(const std::string& pat
   return rows;
 }
 
+// A run directory's curves.csv.
 inline std::vector<std::map<std::string, double>> ReadCurves(const std::string& run_dir) {
   return ReadCsv(run_dir + "/curves.csv");
 }
