@@ -1,10 +1,12 @@
 # The crowdrl binary.
 add_executable(crowdrl
   main.cc
-  eval_bench_commands.cc
+  bench_commands.cc
+  eval_command.cc
   experiment_commands.cc
   flags.cc
   grid_command.cc
+  local_run.cc
   output.cc
   process.cc
   sim_commands.cc

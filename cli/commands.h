@@ -17,10 +17,13 @@ struct CommandContext {
   std::vector<std::string> params;     // the --param flags (grid), in order
 };
 
-// The effective config: default < --config file < --set < command flags
-// (`extra` holds the flags' own assignments, applied last).
-absl::StatusOr<v1::RunConfig> LoadConfig(const CommandContext& context,
-                                         const std::vector<std::string>& extra);
+// The config a command runs with: the embedded default < --config file <
+// --set < the command's own flags (`extra`, as --set assignments, applied
+// last). With `stored` (the config a checkpoint carries) that is the base
+// instead of the default and --config.
+absl::StatusOr<v1::RunConfig> ResolveRunConfig(const CommandContext& context,
+                                               const std::vector<std::string>& extra,
+                                               const v1::RunConfig* stored = nullptr);
 
 // The --humans flag as a list of human counts (empty when not given).
 absl::StatusOr<std::vector<int>> HumanCounts();

@@ -42,14 +42,16 @@ struct Scene {
   std::string label;
 };
 
+// The checkpoint's stored config with --set (of `context`) and `extra`.
 absl::StatusOr<Scene> SceneFromCheckpoint(const std::string& checkpoint_or_dir,
-                                          const std::vector<std::string>& overrides) {
+                                          const CommandContext& context,
+                                          const std::vector<std::string>& extra) {
   CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
                            experiments::ResolveCheckpoint(checkpoint_or_dir));
   const std::string& checkpoint = resolved.path;
   CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded, learner::LoadCheckpoint(checkpoint));
   Scene scene;
-  CROWDRL_ASSIGN_OR_RETURN(scene.config, OverrideRunConfig(loaded.config, overrides));
+  CROWDRL_ASSIGN_OR_RETURN(scene.config, ResolveRunConfig(context, extra, &loaded.config));
   torch::set_num_threads(1);
   scene.policy = std::make_unique<policy::LearnedRobotPolicy>(loaded.net);
   // "<run directory>/<checkpoint file>": enough to tell runs apart.
@@ -69,12 +71,10 @@ absl::StatusOr<Scene> LoadScene(const CommandContext& context) {
       return absl::InvalidArgumentError(
           "--checkpoint brings its own policy and config; change it with --set");
     }
-    std::vector<std::string> overrides = context.overrides;
-    overrides.insert(overrides.end(), extra.begin(), extra.end());
-    return SceneFromCheckpoint(checkpoint, overrides);
+    return SceneFromCheckpoint(checkpoint, context, extra);
   }
   Scene scene;
-  CROWDRL_ASSIGN_OR_RETURN(scene.config, LoadConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(scene.config, ResolveRunConfig(context, extra));
   const std::string name = absl::GetFlag(FLAGS_robot_policy).empty()
                                ? std::string("orca")
                                : absl::GetFlag(FLAGS_robot_policy);
@@ -145,7 +145,7 @@ absl::Status RunRenderRisk(const CommandContext& context) {
   const std::vector<std::string> humans = absl::GetFlag(FLAGS_humans);
   if (humans.size() > 1) return absl::InvalidArgumentError("--humans takes one count here");
   if (humans.size() == 1) extra.push_back("env.human_num=" + humans[0]);
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, extra));
   env::CrowdEnv env(ToEnvParams(config.env()), ToRewardParams(config.reward()));
   const int limit = static_cast<int>(config.env().time_limit() / config.env().time_step());
   if (step < 0 || step >= limit) {
@@ -193,7 +193,7 @@ absl::Status RunReport(const CommandContext& context) {
   }
   options.render_episode = [](const experiments::RunInfo& run,
                               int index) -> absl::StatusOr<std::string> {
-    CROWDRL_ASSIGN_OR_RETURN(const Scene scene, SceneFromCheckpoint(run.checkpoint, {}));
+    CROWDRL_ASSIGN_OR_RETURN(const Scene scene, SceneFromCheckpoint(run.checkpoint, CommandContext{}, {}));
     const v1::EvalConfig& ev = scene.config.eval();
     CROWDRL_ASSIGN_OR_RETURN(const std::vector<uint32_t> seeds,
                              env::EvaluationSeeds(ev.protocol(), index + 1));

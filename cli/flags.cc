@@ -127,10 +127,12 @@ ABSL_FLAG(std::vector<std::string>, sigmas, std::vector<std::string>({"2", "6", 
 
 namespace crowdrl::cli {
 
-absl::StatusOr<v1::RunConfig> LoadConfig(const CommandContext& context,
-                                         const std::vector<std::string>& extra) {
+absl::StatusOr<v1::RunConfig> ResolveRunConfig(const CommandContext& context,
+                                               const std::vector<std::string>& extra,
+                                               const v1::RunConfig* stored) {
   std::vector<std::string> overrides = context.overrides;
   overrides.insert(overrides.end(), extra.begin(), extra.end());
+  if (stored != nullptr) return OverrideRunConfig(*stored, overrides);
   return LoadRunConfig(absl::GetFlag(FLAGS_config), overrides);
 }
 

@@ -213,7 +213,7 @@ absl::Status RunGrid(const CommandContext& context) {
   if (absl::GetFlag(FLAGS_first_seed) >= 0) {
     extra.push_back(absl::StrCat("eval.first_seed=", absl::GetFlag(FLAGS_first_seed)));
   }
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig base, LoadConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig base, ResolveRunConfig(context, extra));
   const std::vector<std::string> eval_humans = absl::GetFlag(FLAGS_humans);
   CROWDRL_ASSIGN_OR_RETURN(
       std::vector<GridCell> cells,

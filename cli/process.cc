@@ -16,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "common/signals.h"
+#include "common/status_macros.h"
 
 namespace crowdrl::cli {
 
@@ -42,8 +43,9 @@ std::string Duration(double s) {
   return absl::StrFormat("%.1f h", s / 3600);
 }
 
-absl::Status RunChild(const std::vector<std::string>& args, const ChildOptions& options) {
-  if (args.empty()) return absl::InvalidArgumentError("RunChild: no command");
+absl::StatusOr<pid_t> StartChild(const std::vector<std::string>& args,
+                                 const ChildOptions& options) {
+  if (args.empty()) return absl::InvalidArgumentError("StartChild: no command");
   // Everything the child needs is prepared before fork: after it only
   // async-signal-safe calls are made.
   std::vector<std::string> copy = args;
@@ -82,6 +84,16 @@ absl::Status RunChild(const std::vector<std::string>& args, const ChildOptions& 
     _exit(127);
   }
   if (log_fd >= 0) close(log_fd);
+  return pid;
+}
+
+std::string DescribeExit(int wait_status) {
+  return WIFSIGNALED(wait_status) ? absl::StrCat("was killed by signal ", WTERMSIG(wait_status))
+                                  : absl::StrCat("exited with code ", WEXITSTATUS(wait_status));
+}
+
+absl::Status RunChild(const std::vector<std::string>& args, const ChildOptions& options) {
+  CROWDRL_ASSIGN_OR_RETURN(const pid_t pid, StartChild(args, options));
   bool stop_sent = false;
   int status = 0;
   while (true) {
@@ -97,9 +109,7 @@ absl::Status RunChild(const std::vector<std::string>& args, const ChildOptions& 
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return absl::OkStatus();
-  const std::string how = WIFSIGNALED(status)
-                              ? absl::StrCat("was killed by signal ", WTERMSIG(status))
-                              : absl::StrCat("exited with code ", WEXITSTATUS(status));
+  const std::string how = DescribeExit(status);
   return absl::InternalError(absl::StrCat("`", args[0], " ", args.size() > 1 ? args[1] : "", "` ",
                                           how,
                                           options.log_path.empty()

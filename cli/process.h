@@ -1,14 +1,18 @@
 // Helpers of the commands that start other crowdrl processes (train's actors
-// and eval, grid's cells): the binary's own path, running a child to
-// completion, and human-readable numbers for progress lines.
+// and eval, grid's cells): the binary's own path, starting a child and
+// running one to completion, and human-readable numbers for progress lines.
 #ifndef CROWDRL_CLI_PROCESS_H_
 #define CROWDRL_CLI_PROCESS_H_
+
+#include <signal.h>
+#include <sys/types.h>
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
 
 namespace crowdrl::cli {
 
@@ -28,13 +32,21 @@ struct ChildOptions {
   // (common/signals.h). The kernel sends it again for each thread of the
   // parent the child is reparented to, hence SIGHUP, which never escalates.
   bool term_with_parent = true;
-  // While waiting, if StopRequested() (common/signals.h), the child is sent
-  // SIGTERM once and then waited for.
+  // RunChild only: while waiting, if StopRequested() (common/signals.h), the
+  // child is sent SIGTERM once and then waited for.
   bool forward_stop = true;
 };
 
-// Runs args[0] with args and waits for it. OK when it exits with code 0;
-// otherwise an error naming the command and how it ended.
+// Starts args[0] (a path; no PATH lookup) with args; the child's pid, for the
+// caller to wait for.
+absl::StatusOr<pid_t> StartChild(const std::vector<std::string>& args, const ChildOptions& options);
+
+// How a child ended, from its waitpid status: "exited with code 3", "was
+// killed by signal 9".
+std::string DescribeExit(int wait_status);
+
+// StartChild, then waits for it. OK when it exits with code 0; otherwise an
+// error naming the command and how it ended.
 absl::Status RunChild(const std::vector<std::string>& args, const ChildOptions& options);
 
 }  // namespace crowdrl::cli

@@ -61,7 +61,7 @@ void WriteTerms(JsonWriter& json, const env::RewardTerms& t) {
 
 absl::Status RunSimScenario(const CommandContext& context) {
   CROWDRL_ASSIGN_OR_RETURN(const std::vector<std::string> extra, SingleHumanCount());
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, extra));
   env::CrowdEnv env(ToEnvParams(config.env()), ToRewardParams(config.reward()));
   const uint32_t seed = absl::GetFlag(FLAGS_seed);
   env.Reset(seed);
@@ -83,7 +83,7 @@ absl::Status RunSimRollout(const CommandContext& context) {
     extra.push_back(
         absl::StrCat("eval.robot_policy=", absl::GetFlag(FLAGS_robot_policy)));
   }
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, extra));
   CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<env::RobotPolicy> policy,
                            env::MakeRobotPolicy(config.eval().robot_policy()));
   env::EnvParams params = ToEnvParams(config.env());
@@ -135,7 +135,7 @@ absl::Status RunSimRollout(const CommandContext& context) {
 }
 
 absl::Status RunSimOrca(const CommandContext& context) {
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, {}));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, {}));
   const std::string input = absl::GetFlag(FLAGS_input);
   if (input.empty()) return absl::InvalidArgumentError("--input is required");
   CROWDRL_ASSIGN_OR_RETURN(
@@ -190,7 +190,7 @@ absl::Status RunSimOrca(const CommandContext& context) {
 }
 
 absl::Status RunConfigCommand(const CommandContext& context) {
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, LoadConfig(context, {}));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, {}));
   if (!absl::GetFlag(FLAGS_describe_policy)) {
     return WriteText(absl::GetFlag(FLAGS_out), ConfigToText(config));
   }

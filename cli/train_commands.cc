@@ -1,87 +1,44 @@
-// crowdrl train / learner / actor / bench train: the distributed
-// actor-learner, run as one command on this machine or as separate parts.
-#include <arpa/inet.h>
-#include <fcntl.h>
-#include <netinet/in.h>
-#include <sys/prctl.h>
-#include <sys/socket.h>
+// crowdrl train / learner / actor: the distributed actor-learner, run as one
+// command on this machine (cli/local_run.h) or as separate parts.
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
+#include <sys/prctl.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cerrno>
-#include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
 #include <filesystem>
-#include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "absl/flags/flag.h"
-#include "google/protobuf/util/message_differencer.h"
 #include "absl/status/status.h"
-#include "absl/strings/str_cat.h"
-#include "absl/strings/str_format.h"
-#include "absl/strings/str_join.h"
 #include "absl/strings/match.h"
-#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
 #include "actor/actor.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
-#include "cli/output.h"
+#include "cli/local_run.h"
 #include "cli/process.h"
 #include "common/config.h"
 #include "common/files.h"
 #include "common/security.h"
-#include "common/json_writer.h"
 #include "common/signals.h"
+#include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "common/utc_time.h"
 #include "env/seeds.h"
-#include "common/status_macros.h"
 #include "experiments/results.h"
+#include "google/protobuf/util/message_differencer.h"
 #include "learner/checkpoint.h"
 #include "learner/learner.h"
 #include "policy/policy.h"
-
-extern char** environ;
 
 namespace crowdrl::cli {
 namespace {
 
 using Clock = SteadyClock;
-
-// "12,480/96,000 env steps (13%) | 2,104 steps/s | update 26 (v26) | return
-// -4.21, SR 0.03 over 100 episodes | 2 actors | ETA 40 s"
-std::string ProgressLine(const learner::LearnerProgress& p) {
-  const double left = static_cast<double>(p.budget_env_steps - p.counters.env_steps);
-  return absl::StrFormat(
-      "%s/%s env steps (%.0f%%) | %s steps/s | update %d (v%d) | return %.2f, SR %.2f over "
-      "%d episodes | %d actors | ETA %s",
-      Thousands(p.counters.env_steps), Thousands(p.budget_env_steps),
-      100.0 * p.counters.env_steps / std::max<int64_t>(1, p.budget_env_steps),
-      Thousands(static_cast<int64_t>(p.env_steps_per_s)), p.counters.updates,
-      p.counters.policy_version, p.recent_return, p.recent_success, p.recent_episodes,
-      p.connected_actors, Duration(left / std::max(1e-9, p.env_steps_per_s)));
-}
-
-// Prints a progress line at most every `interval_s` (and for the first update).
-std::function<void(const learner::LearnerProgress&)> ProgressPrinter(const std::string& prefix,
-                                                                     double interval_s) {
-  auto last = std::make_shared<std::optional<Clock::time_point>>();
-  return [prefix, interval_s, last](const learner::LearnerProgress& p) {
-    if (last->has_value() && SecondsSince(**last) < interval_s) return;
-    *last = Clock::now();
-    std::fprintf(stderr, "%s: %s\n", prefix.c_str(), ProgressLine(p).c_str());
-  };
-}
 
 // The run config: on --resume with a checkpoint in run_dir, the checkpoint's
 // config with --set on top (a --config must describe that same config); else
@@ -106,13 +63,12 @@ absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
               },
               &failed));
       const std::string* latest = &latest_path;
-      std::vector<std::string> overrides = context.overrides;
-      overrides.insert(overrides.end(), extra.begin(), extra.end());
-      CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig resumed, OverrideRunConfig(stored.config, overrides));
+      CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig resumed,
+                               ResolveRunConfig(context, extra, &stored.config));
       if (!absl::GetFlag(FLAGS_config).empty()) {
         // A restarted container passes the same --config again: accepted when
         // it describes the run being resumed (the actor split aside).
-        CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig given, LoadConfig(context, extra));
+        CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig given, ResolveRunConfig(context, extra));
         v1::RunConfig a = resumed;
         a.mutable_distributed()->clear_envs_per_actor();
         given.mutable_distributed()->clear_envs_per_actor();
@@ -130,252 +86,7 @@ absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
       return resumed;
     }
   }
-  return LoadConfig(context, extra);
-}
-
-// One supervised actor process of a local run.
-struct ActorProcess {
-  int index = 0;
-  std::string metrics_address;          // as configured (port 0: pick one)
-  std::string started_metrics_address;  // as passed to the running process
-  pid_t pid = -1;
-  int starts = 0;
-  bool exited_ok = false;
-};
-
-class LocalLauncher {
- public:
-  // metrics_address: the learner's; actors get the next ports (or port 0).
-  LocalLauncher(std::string run_dir, int port, int actors, const std::string& metrics_address)
-      : run_dir_(std::move(run_dir)), port_(port), processes_(actors) {
-    for (int i = 0; i < actors; ++i) {
-      processes_[i].index = i;
-      processes_[i].metrics_address = ActorMetricsAddress(metrics_address, i);
-    }
-  }
-
-  // "" (off), HOST:0 (a free port, chosen at each start) or HOST:P+1+i.
-  static std::string ActorMetricsAddress(const std::string& learner_address, int i) {
-    if (learner_address.empty()) return "";
-    const size_t colon = learner_address.rfind(':');
-    int port = 0;
-    if (colon == std::string::npos ||
-        !absl::SimpleAtoi(learner_address.substr(colon + 1), &port) || port == 0) {
-      return colon == std::string::npos ? "" : learner_address.substr(0, colon) + ":0";
-    }
-    return absl::StrCat(learner_address.substr(0, colon), ":", port + 1 + i);
-  }
-  // HOST:0 -> HOST:<a port free right now>, so that it can be printed.
-  static std::string Concrete(const std::string& address) {
-    if (!absl::EndsWith(address, ":0")) return address;
-    const std::string host = address.substr(0, address.size() - 2);
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    socklen_t len = sizeof(addr);
-    int port = 0;
-    if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) == 1 &&
-        ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0 &&
-        ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0) {
-      port = ntohs(addr.sin_port);
-    }
-    ::close(fd);
-    return absl::StrCat(host, ":", port);
-  }
-  // The addresses the actors were started with.
-  std::vector<std::string> ActorMetricsAddresses() const {
-    std::vector<std::string> out;
-    for (const ActorProcess& p : processes_) out.push_back(p.started_metrics_address);
-    return out;
-  }
-  ~LocalLauncher() { Stop(0.0); }
-
-  absl::Status Start() {
-    CROWDRL_RETURN_IF_ERROR(MakeDirectories(run_dir_ + "/logs"));
-    CROWDRL_RETURN_IF_ERROR(MakeDirectories(run_dir_ + "/actors"));
-    for (ActorProcess& p : processes_) CROWDRL_RETURN_IF_ERROR(Spawn(p));
-    supervisor_ = std::thread([this] { Supervise(); });
-    return absl::OkStatus();
-  }
-
-  // After the learner finished: actors exit on their own (training_done);
-  // after `grace_s` the rest get SIGTERM, then SIGKILL.
-  void Stop(double grace_s) {
-    finishing_ = true;
-    if (supervisor_.joinable()) supervisor_.join();
-    const Clock::time_point start = Clock::now();
-    bool termed = false;
-    while (true) {
-      bool alive = false;
-      for (ActorProcess& p : processes_) {
-        if (p.pid <= 0) continue;
-        int status = 0;
-        if (waitpid(p.pid, &status, WNOHANG) == p.pid) {
-          p.exited_ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-          p.pid = -1;
-        } else {
-          alive = true;
-        }
-      }
-      if (!alive) break;
-      if (!termed && SecondsSince(start) > grace_s) {
-        for (ActorProcess& p : processes_) {
-          if (p.pid > 0) kill(p.pid, SIGTERM);
-        }
-        termed = true;
-      }
-      if (SecondsSince(start) > grace_s + 10.0) {
-        for (ActorProcess& p : processes_) {
-          if (p.pid > 0) kill(p.pid, SIGKILL);
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  }
-
-  int restarts() const { return restarts_.load(); }
-
- private:
-  absl::Status Spawn(ActorProcess& p) {
-    const std::string exe = SelfExe();
-    const std::string log = absl::StrCat(run_dir_, "/logs/actor-", p.index, ".log");
-    p.started_metrics_address = Concrete(p.metrics_address);
-    std::vector<std::string> args = {
-        exe, "actor", absl::StrCat("--learner=127.0.0.1:", port_),
-        absl::StrCat("--out=", run_dir_, "/actors/actor-", p.index, "-", p.starts, ".json"),
-        "--metrics_address=" + p.started_metrics_address,
-        absl::StrCat("--parent_pid=", getpid())};
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND,
-                                     0644);
-    posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    pid_t pid = -1;
-    const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) {
-      return absl::InternalError(absl::StrCat("cannot start ", exe, ": ", std::strerror(rc)));
-    }
-    p.pid = pid;
-    p.starts += 1;
-    return WriteFileAtomically(absl::StrCat(run_dir_, "/actors/actor-", p.index, ".pid"),
-                               absl::StrCat(pid, "\n"));
-  }
-
-  // Replaces actors that die while the run goes on.
-  void Supervise() {
-    constexpr int kMaxStarts = 20;
-    while (!finishing_) {
-      for (ActorProcess& p : processes_) {
-        if (p.pid <= 0) continue;
-        int status = 0;
-        if (waitpid(p.pid, &status, WNOHANG) != p.pid) continue;
-        const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0;
-        p.pid = -1;
-        p.exited_ok = ok;
-        if (ok || finishing_) continue;
-        const std::string how = WIFSIGNALED(status)
-                                    ? absl::StrCat("was killed by signal ", WTERMSIG(status))
-                                    : absl::StrCat("exited with code ", WEXITSTATUS(status));
-        if (p.starts >= kMaxStarts) {
-          std::fprintf(stderr, "crowdrl train: actor %d %s; %d starts, not restarting\n",
-                       p.index, how.c_str(), p.starts);
-          continue;
-        }
-        restarts_ += 1;
-        const absl::Status spawned = Spawn(p);
-        std::fprintf(stderr, "crowdrl train: actor %d %s; starting a replacement%s\n", p.index,
-                     how.c_str(),
-                     p.started_metrics_address.empty()
-                         ? ""
-                         : absl::StrCat(" (metrics on ", p.started_metrics_address, ")").c_str());
-        if (!spawned.ok()) {
-          std::fprintf(stderr, "crowdrl train: %s\n", std::string(spawned.message()).c_str());
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  }
-
-  std::string run_dir_;
-  int port_;
-  std::vector<ActorProcess> processes_;
-  std::thread supervisor_;
-  std::atomic<bool> finishing_{false};
-  std::atomic<int> restarts_{0};
-};
-
-struct LocalRunResult {
-  learner::LearnerProgress final;
-  std::string last_checkpoint;
-  int actor_restarts = 0;
-  // Steady state: between the first and the last update.
-  double steady_env_steps_per_s = 0.0;
-};
-
-// distributed.envs_per_actor = ppo.num_envs / actors, checked.
-absl::StatusOr<std::string> SplitEnvs(const v1::RunConfig& config, int actors) {
-  if (actors < 1 || actors > 256) {
-    return absl::InvalidArgumentError(absl::StrCat("--actors must be in [1, 256], got ", actors));
-  }
-  const int envs = config.ppo().num_envs();
-  if (envs % actors != 0) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "ppo.num_envs (", envs, ") must be a multiple of --actors (", actors,
-        ") so that every actor runs the same number of envs"));
-  }
-  return absl::StrCat("distributed.envs_per_actor=", envs / actors);
-}
-
-absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config, const std::string& run_dir,
-                                        int actors, bool resume, const std::string& prefix,
-                                        double progress_interval_s) {
-  learner::LearnerOptions options;
-  options.run_dir = run_dir;
-  options.listen = "127.0.0.1:0";
-  options.resume = resume;
-  options.wait_for_actors = actors;
-  options.torch_threads = absl::GetFlag(FLAGS_torch_threads);
-  options.metrics_address = absl::GetFlag(FLAGS_metrics_address);
-  auto printer = ProgressPrinter(prefix, progress_interval_s);
-  auto first = std::make_shared<std::optional<learner::LearnerProgress>>();
-  auto last = std::make_shared<learner::LearnerProgress>();
-  options.on_update = [printer, first, last](const learner::LearnerProgress& p) {
-    if (!first->has_value()) *first = p;
-    *last = p;
-    printer(p);
-  };
-  CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::Learner> learner,
-                           learner::Learner::Create(config, options));
-  std::fprintf(stderr, "%s: learner on 127.0.0.1:%d, %d actors x %d envs, %s mode, run dir %s\n",
-               prefix.c_str(), learner->port(), actors,
-               config.distributed().envs_per_actor(), config.distributed().mode().c_str(),
-               run_dir.c_str());
-  LocalLauncher launcher(run_dir, learner->port(), actors, options.metrics_address);
-  CROWDRL_RETURN_IF_ERROR(launcher.Start());
-  if (!options.metrics_address.empty()) {
-    std::fprintf(stderr, "%s: metrics: learner http://%s/metrics; actors %s\n", prefix.c_str(),
-                 learner->metrics_address().c_str(),
-                 absl::StrJoin(launcher.ActorMetricsAddresses(), ", ").c_str());
-  }
-  const absl::Status run = learner->Run();
-  launcher.Stop(/*grace_s=*/15.0);
-  CROWDRL_RETURN_IF_ERROR(run);
-  LocalRunResult result;
-  result.final = *last;
-  result.last_checkpoint = learner->last_checkpoint();
-  result.actor_restarts = launcher.restarts();
-  if (first->has_value() && last->counters.updates > (*first)->counters.updates) {
-    result.steady_env_steps_per_s =
-        (last->counters.env_steps - (*first)->counters.env_steps) /
-        std::max(1e-9, last->wall_s - (*first)->wall_s);
-  }
-  printer(*last);  // may be rate-limited; the summary below is not
-  std::fprintf(stderr, "%s: finished: %s\n", prefix.c_str(), ProgressLine(*last).c_str());
-  return result;
+  return ResolveRunConfig(context, extra);
 }
 
 std::string DefaultRunDir() { return UtcNow("runs/train-%Y%m%d-%H%M%S"); }
@@ -441,9 +152,9 @@ absl::Status RunTrain(const CommandContext& context) {
                                                     nullptr));
   }
   const Clock::time_point start = Clock::now();
-  CROWDRL_ASSIGN_OR_RETURN(const LocalRunResult result,
-                           RunLocal(config, run_dir, actors, absl::GetFlag(FLAGS_resume),
-                                    "crowdrl train", 2.0));
+  LocalRunOptions local = LocalRunFlags(run_dir, actors);
+  local.resume = absl::GetFlag(FLAGS_resume);
+  CROWDRL_ASSIGN_OR_RETURN(const LocalRunResult result, RunLocal(config, local));
   const double train_s = SecondsSince(start);
   if (StopRequested()) {
     std::fprintf(stderr, "crowdrl train: stopped; continue with --resume --run_dir=%s\n",
@@ -563,94 +274,6 @@ absl::Status RunActor(const CommandContext& context) {
   }
   actor::Actor actor(options);
   return actor.Run();
-}
-
-absl::Status RunBenchTrain(const CommandContext& context) {
-  InstallStopSignalHandlers();
-  const int actors = absl::GetFlag(FLAGS_actors);
-  const int64_t steps = absl::GetFlag(FLAGS_steps) > 0 ? absl::GetFlag(FLAGS_steps) : 48000;
-  const std::string base =
-      absl::StrCat(std::filesystem::temp_directory_path().string(), "/crowdrl-bench-train-",
-                   getpid());
-  struct Row {
-    std::string mode;
-    LocalRunResult result;
-    double wall_s;
-    int envs;
-    // Samples per second the PPO update alone consumes: E x T over the mean
-    // update time of the run's curves (0 when unknown).
-    double learner_bound = 0.0;
-    int update_threads = 1;
-  };
-  std::vector<Row> rows;
-  for (const std::string& mode : absl::GetFlag(FLAGS_modes)) {
-    CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig config,
-                             LoadConfig(context, {absl::StrCat("distributed.mode=", mode),
-                                                  absl::StrCat("ppo.total_env_steps=", steps),
-                                                  "checkpoint.every_updates=0",
-                                                  "checkpoint.every_seconds=0"}));
-    CROWDRL_ASSIGN_OR_RETURN(const std::string split, SplitEnvs(config, actors));
-    CROWDRL_ASSIGN_OR_RETURN(config, OverrideRunConfig(config, {split}));
-    const std::string run_dir = absl::StrCat(base, "/", mode);
-    std::error_code ec;
-    std::filesystem::remove_all(run_dir, ec);
-    const Clock::time_point start = Clock::now();
-    CROWDRL_ASSIGN_OR_RETURN(LocalRunResult result,
-                             RunLocal(config, run_dir, actors, false,
-                                      absl::StrCat("crowdrl bench train (", mode, ")"), 5.0));
-    Row row{mode, result, SecondsSince(start), config.distributed().envs_per_actor()};
-    if (absl::StatusOr<experiments::Curves> curves =
-            experiments::ReadCurves(run_dir + "/curves.csv");
-        curves.ok() && curves->columns.count("update_seconds") > 0) {
-      const std::vector<double>& u = curves->columns.at("update_seconds");
-      double sum = 0.0;
-      for (double v : u) sum += v;
-      if (!u.empty() && sum > 0) {
-        row.learner_bound = static_cast<double>(config.ppo().num_envs()) *
-                            config.ppo().num_steps() * static_cast<double>(u.size()) / sum;
-      }
-    }
-    row.update_threads = learner::UpdateThreads(config.ppo(), mode == "sync");
-    rows.push_back(row);
-    if (StopRequested()) break;
-  }
-  std::error_code ec;
-  std::filesystem::remove_all(base, ec);
-  std::string table =
-      "| mode | actors | envs/actor | update threads | env steps | updates | wall (s) | "
-      "env steps/s (whole run) | env steps/s (steady) | learner-only bound (env steps/s) | "
-      "steady / bound | dropped chunks |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const Row& r : rows) {
-    int64_t dropped = 0;
-    for (const auto& [reason, count] : r.result.final.dropped_by_reason) dropped += count;
-    absl::StrAppendFormat(
-        &table, "| %s | %d | %d | %d | %d | %d | %.1f | %.0f | %.0f | %.0f | %.2f | %d |\n",
-        r.mode, actors, r.envs, r.update_threads, r.result.final.counters.env_steps,
-        r.result.final.counters.updates, r.wall_s,
-        r.result.final.counters.env_steps / std::max(1e-9, r.wall_s),
-        r.result.steady_env_steps_per_s, r.learner_bound,
-        r.learner_bound > 0 ? r.result.steady_env_steps_per_s / r.learner_bound : 0.0, dropped);
-  }
-  std::fputs(table.c_str(), stdout);
-  const std::string out = absl::GetFlag(FLAGS_out);
-  if (out.empty()) return absl::OkStatus();
-  JsonWriter json;
-  json.BeginObject().Field("actors", actors).Key("results").BeginArray();
-  for (const Row& r : rows) {
-    json.BeginObject()
-        .Field("mode", r.mode)
-        .Field("envs_per_actor", r.envs)
-        .Key("env_steps").Int(r.result.final.counters.env_steps)
-        .Key("updates").Int(r.result.final.counters.updates)
-        .Field("wall_time_s", r.wall_s)
-        .Field("env_steps_per_s", r.result.final.counters.env_steps / std::max(1e-9, r.wall_s))
-        .Field("steady_env_steps_per_s", r.result.steady_env_steps_per_s)
-        .Field("update_threads", r.update_threads)
-        .Field("learner_only_env_steps_per_s", r.learner_bound)
-        .EndObject();
-  }
-  json.EndArray().EndObject();
-  return WriteText(out, json.str() + "\n");
 }
 
 }  // namespace crowdrl::cli

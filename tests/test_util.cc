@@ -8,10 +8,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -19,6 +22,88 @@
 #include "google/protobuf/util/json_util.h"
 
 namespace crowdrl::testing {
+namespace {
+
+// What the tests of this program made: temp dirs (of the running test, and
+// of none) and the process groups of the children they started.
+struct Leftovers {
+  std::mutex mu;
+  std::vector<std::string> test_dirs;
+  std::vector<std::string> program_dirs;
+  std::vector<pid_t> groups;
+};
+
+Leftovers& TheLeftovers() {
+  static Leftovers* leftovers = new Leftovers();
+  return *leftovers;
+}
+
+void KillGroup(pid_t group) {
+  if (group > 0) ::kill(-group, SIGKILL);
+}
+
+void ForgetGroup(pid_t group) {
+  Leftovers& l = TheLeftovers();
+  std::lock_guard<std::mutex> lock(l.mu);
+  l.groups.erase(std::remove(l.groups.begin(), l.groups.end(), group), l.groups.end());
+}
+
+// Removes the dirs, or keeps them (printing where) when `keep`.
+void Dispose(const std::vector<std::string>& dirs, bool keep) {
+  const char* keep_all = std::getenv("CROWDRL_KEEP_TEST_DIRS");
+  keep = keep || (keep_all != nullptr && std::string(keep_all) == "1");
+  for (const std::string& dir : dirs) {
+    if (keep) {
+      if (std::filesystem::exists(dir)) std::fprintf(stderr, "[  KEPT    ] %s\n", dir.c_str());
+      continue;
+    }
+    std::error_code ignored;
+    std::filesystem::remove_all(dir, ignored);
+  }
+}
+
+// Ends every process group a test started and not yet ended, then removes
+// (or keeps) its temp dirs. It runs after the fixture's destructor, so the
+// fixture's own children are gone first.
+class CleanupListener : public ::testing::EmptyTestEventListener {
+ public:
+  void OnTestEnd(const ::testing::TestInfo& info) override {
+    Dispose(TakeAndKill(false), info.result()->Failed());
+  }
+  void OnTestProgramEnd(const ::testing::UnitTest& unit) override {
+    Dispose(TakeAndKill(true), unit.Failed());
+  }
+
+ private:
+  static std::vector<std::string> TakeAndKill(bool program) {
+    Leftovers& l = TheLeftovers();
+    std::lock_guard<std::mutex> lock(l.mu);
+    for (pid_t group : l.groups) KillGroup(group);
+    l.groups.clear();
+    std::vector<std::string> dirs;
+    dirs.swap(program ? l.program_dirs : l.test_dirs);
+    return dirs;
+  }
+};
+
+const bool kCleanupListenerInstalled = [] {
+  ::testing::UnitTest::GetInstance()->listeners().Append(new CleanupListener());
+  return true;
+}();
+
+// In a forked child before exec: its own process group, so that the test can
+// end it together with everything it starts.
+void BecomeGroupLeader() { ::setpgid(0, 0); }
+
+// In the parent right after fork (either side may run first).
+void AdoptGroup(pid_t pid) {
+  ::setpgid(pid, pid);
+  Leftovers& l = TheLeftovers();
+  std::lock_guard<std::mutex> lock(l.mu);
+  l.groups.push_back(pid);
+}
+
+}  // namespace
 
 std::string SharedTestdata(const std::string& name) {
   return std::string(CROWDRL_SHARED_DIR) + "/testdata/" + name;
@@ -48,6 +133,11 @@ std::string MakeTempDir(const std::string& name) {
   dir /= "crowdrl_test_" + std::to_string(::getpid()) + "_" + name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  Leftovers& l = TheLeftovers();
+  std::lock_guard<std::mutex> lock(l.mu);
+  (::testing::UnitTest::GetInstance()->current_test_info() != nullptr ? l.test_dirs
+                                                                      : l.program_dirs)
+      .push_back(dir.string());
   return dir.string();
 }
 
@@ -89,6 +179,7 @@ CommandResult RunCrowdrl(const std::vector<std::string>& args, int timeout_s) {
   const std::string err_path = dir + "/stderr";
   const pid_t pid = ::fork();
   if (pid == 0) {
+    BecomeGroupLeader();
     const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(out, 1);
@@ -101,6 +192,7 @@ CommandResult RunCrowdrl(const std::vector<std::string>& args, int timeout_s) {
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
+  AdoptGroup(pid);
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
   int status = 0;
@@ -108,13 +200,16 @@ CommandResult RunCrowdrl(const std::vector<std::string>& args, int timeout_s) {
     const pid_t r = ::waitpid(pid, &status, WNOHANG);
     if (r == pid) break;
     if (std::chrono::steady_clock::now() > deadline) {
-      ::kill(pid, SIGKILL);
+      KillGroup(pid);
       ::waitpid(pid, &status, 0);
       ADD_FAILURE() << "crowdrl timed out after " << timeout_s << " s";
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  // Whatever it started and left running goes with it.
+  KillGroup(pid);
+  ForgetGroup(pid);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   const int out_fd = ::open(out_path.c_str(), O_RDONLY);
   const int err_fd = ::open(err_path.c_str(), O_RDONLY);
@@ -138,6 +233,7 @@ std::unique_ptr<ChildProcess> ChildProcess::StartProgram(const std::vector<std::
   std::vector<std::string> argv_s = args;
   const pid_t pid = ::fork();
   if (pid == 0) {
+    BecomeGroupLeader();
     const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
     ::dup2(log, 1);
     ::dup2(log, 2);
@@ -147,15 +243,18 @@ std::unique_ptr<ChildProcess> ChildProcess::StartProgram(const std::vector<std::
     ::execvp(argv[0], argv.data());
     ::_exit(127);
   }
+  AdoptGroup(pid);
   return std::unique_ptr<ChildProcess>(new ChildProcess(pid));
 }
 
 ChildProcess::~ChildProcess() {
+  // The group: the process, and what it started that outlived it.
+  KillGroup(pid_);
   if (!exit_.has_value()) {
-    ::kill(pid_, SIGKILL);
     int status = 0;
     ::waitpid(pid_, &status, 0);
   }
+  ForgetGroup(pid_);
 }
 
 void ChildProcess::Signal(int sig) {
@@ -247,6 +346,7 @@ int RunProgram(const std::vector<std::string>& argv_in, const std::string& input
   }
   const pid_t pid = ::fork();
   if (pid == 0) {
+    BecomeGroupLeader();
     const int in = ::open(in_path.c_str(), O_RDONLY);
     const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(in, 0);
@@ -259,6 +359,7 @@ int RunProgram(const std::vector<std::string>& argv_in, const std::string& input
     ::execvp(argv[0], argv.data());
     ::_exit(127);
   }
+  AdoptGroup(pid);
   ChildProcess child(pid);
   const std::optional<int> code = child.Wait(timeout_s);
   if (output != nullptr) *output = ReadFileOrDie(out_path);

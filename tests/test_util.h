@@ -20,7 +20,10 @@ std::string SourcePath(const std::string& relative);
 // The crowdrl binary under test.
 std::string CrowdrlBinary();
 std::string ReadFileOrDie(const std::string& path);
-// A fresh empty directory under the test's temp dir.
+// A fresh empty directory under the test's temp dir ($TEST_TMPDIR or the
+// system's). It is removed when the test that made it passes (made outside a
+// test: when the whole program passes) and kept, its path printed, when it
+// fails; CROWDRL_KEEP_TEST_DIRS=1 keeps every one.
 std::string MakeTempDir(const std::string& name);
 
 google::protobuf::Value ParseJsonOrDie(const std::string& json);
@@ -37,7 +40,9 @@ CommandResult RunCrowdrl(const std::vector<std::string>& args,
                          int timeout_s = 120);
 
 // A crowdrl process running in the background (stdout + stderr to a log
-// file). The destructor kills it if it still runs.
+// file), in a process group of its own. The destructor kills the group
+// (the process and whatever it started that is still running), and so does
+// the end of the test that started it, so no test leaves processes behind.
 class ChildProcess {
  public:
   static std::unique_ptr<ChildProcess> Start(const std::vector<std::string>& args,

@@ -1,0 +1,288 @@
+// crowdrl bench env / learner / train: the simulator's step rate, the PPO
+// update's time (at 1 and N threads, with an op profile), and the whole
+// actor-learner pipeline's env steps per second.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <unistd.h>
+
+#include "absl/flags/flag.h"
+#include "absl/status/status.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "cli/commands.h"
+#include "cli/flags.h"
+#include "cli/local_run.h"
+#include "cli/output.h"
+#include "common/config.h"
+#include "common/json_writer.h"
+#include "common/signals.h"
+#include "common/status_macros.h"
+#include "common/stopwatch.h"
+#include "env/crowd_env.h"
+#include "env/robot_policy.h"
+#include "env/seeds.h"
+#include "experiments/results.h"
+#include "learner/learner.h"
+#include "learner/local_trainer.h"
+#include "learner/op_profile.h"
+#include "policy/policy.h"
+
+namespace crowdrl::cli {
+
+using Clock = SteadyClock;
+
+absl::Status RunBenchEnv(const CommandContext& context) {
+  std::vector<std::string> extra;
+  if (!absl::GetFlag(FLAGS_predictor).empty()) {
+    extra.push_back(absl::StrCat("env.predictor=", absl::GetFlag(FLAGS_predictor)));
+  }
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, extra));
+  CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
+  if (counts.empty()) counts = {10, 20, 30};
+  const double seconds = absl::GetFlag(FLAGS_seconds);
+  if (!(seconds > 0 && seconds <= 600)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--seconds must be in (0, 600], got ", seconds));
+  }
+  std::printf("predictor=%s reward=%s, one thread, goal-seeking robot, auto-reset\n\n"
+              "| humans | steps | seconds | steps/s | episodes |\n|---|---|---|---|---|\n",
+              config.env().predictor().c_str(), config.reward().kind().c_str());
+  for (int humans : counts) {
+    v1::RunConfig cell = config;
+    cell.mutable_env()->set_human_num(humans);
+    CROWDRL_RETURN_IF_ERROR(ValidateRunConfig(cell));
+    env::CrowdEnv env(ToEnvParams(cell.env()), ToRewardParams(cell.reward()));
+    env::GoalPolicy policy;
+    int64_t episodes = 0, steps = 0;
+    env.Reset(env::TrainingSeed(0, 1, episodes));
+    const Clock::time_point start = Clock::now();
+    double elapsed = 0.0;
+    // Check the clock every 256 steps; the loop ends after `seconds`.
+    while (elapsed < seconds) {
+      for (int i = 0; i < 256; ++i) {
+        if (env.done()) env.Reset(env::TrainingSeed(0, 1, ++episodes));
+        env.Step(policy.Act(env));
+        ++steps;
+      }
+      elapsed = SecondsSince(start);
+    }
+    std::printf("| %d | %lld | %.2f | %.0f | %lld |\n", humans,
+                static_cast<long long>(steps), elapsed, steps / elapsed,
+                static_cast<long long>(episodes + 1));
+    std::fflush(stdout);
+  }
+  return absl::OkStatus();
+}
+
+namespace {
+
+// One profiled update: the ppo.* / net.* scopes (inclusive time), then the
+// ops by self time with their share, and the FLOP rate of the matrix products
+// beside a plain GEMM on this core.
+void PrintProfile(const std::string& kind, const learner::OpProfile& p) {
+  double flops = 0.0, flop_us = 0.0, self_total = 0.0;
+  for (const learner::OpTime& op : p.ops) {
+    if (!absl::StartsWith(op.name, "ppo.") && !absl::StartsWith(op.name, "net.")) {
+      self_total += op.self_us;
+    }
+    if (op.flops > 0) {
+      flops += op.flops;
+      flop_us += op.self_us;
+    }
+  }
+  std::printf("\n### `%s`: one update under the profiler (%.1f ms wall with profiling, "
+              "%lld ops)\n\n| scope | calls | ms (inclusive) | share of wall |\n|---|---|---|---|\n",
+              kind.c_str(), p.wall_us / 1e3, static_cast<long long>(p.events));
+  for (const learner::OpTime& op : p.ops) {
+    if (absl::StartsWith(op.name, "ppo.") || absl::StartsWith(op.name, "net.")) {
+      std::printf("| %s | %lld | %.1f | %.0f%% |\n", op.name.c_str(),
+                  static_cast<long long>(op.calls), op.total_us / 1e3,
+                  100.0 * op.total_us / p.wall_us);
+    }
+  }
+  std::printf("\n| op (self time) | calls | ms | share | us per call | GFLOP/s |\n"
+              "|---|---|---|---|---|---|\n");
+  int shown = 0;
+  for (const learner::OpTime& op : p.ops) {
+    if (absl::StartsWith(op.name, "ppo.") || absl::StartsWith(op.name, "net.")) continue;
+    if (++shown > 25) break;
+    std::printf("| %s | %lld | %.1f | %.1f%% | %.1f | %s |\n", op.name.c_str(),
+                static_cast<long long>(op.calls), op.self_us / 1e3,
+                100.0 * op.self_us / std::max(1.0, self_total),
+                op.self_us / static_cast<double>(op.calls),
+                op.flops > 0 ? absl::StrFormat("%.2f", op.flops / op.self_us / 1e3).c_str()
+                             : "");
+  }
+  std::printf("\nmatrix products: %.1f MFLOP in %.1f ms of self time (%.2f GFLOP/s); "
+              "everything else: %.1f ms\n",
+              flops / 1e6, flop_us / 1e3, flop_us > 0 ? flops / flop_us / 1e3 : 0.0,
+              (self_total - flop_us) / 1e3);
+  std::printf("plain sgemm on this thread: 240x64x64 %.2f, 240x128x384 %.2f, 8x128x384 %.2f, "
+              "2400x512x512 %.2f GFLOP/s\n",
+              learner::GemmFlops(240, 64, 64) / 1e9, learner::GemmFlops(240, 128, 384) / 1e9,
+              learner::GemmFlops(8, 128, 384) / 1e9, learner::GemmFlops(2400, 512, 512) / 1e9);
+}
+
+}  // namespace
+
+absl::Status RunBenchLearner(const CommandContext& context) {
+  const double seconds = absl::GetFlag(FLAGS_seconds);
+  if (!(seconds > 0 && seconds <= 600)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--seconds must be in (0, 600], got ", seconds));
+  }
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::printf(
+      "PPO update = ppo.num_envs x ppo.num_steps samples, ppo.epochs x "
+      "ppo.minibatches gradient steps, at 1 and %d update threads (ppo.update_threads); "
+      "LibTorch intra-op threads: %d\n\n"
+      "| policy | parameters | batch (envs x steps) | update threads | update (s) | speed-up | "
+      "PPO samples/s | inference actions/s (batch of envs) |\n|---|---|---|---|---|---|---|---|\n",
+      cores, torch::get_num_threads());
+  std::vector<std::pair<std::string, learner::OpProfile>> profiles;
+  for (const std::string& kind : absl::GetFlag(FLAGS_policies)) {
+    double one_thread_s = 0.0;
+    for (int threads : cores > 1 ? std::vector<int>{1, cores} : std::vector<int>{1}) {
+      CROWDRL_ASSIGN_OR_RETURN(
+          const v1::RunConfig config,
+          ResolveRunConfig(context, {absl::StrCat("policy.kind=", kind),
+                               absl::StrCat("ppo.update_threads=", threads)}));
+      CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::LocalTrainer> trainer,
+                               learner::LocalTrainer::Create(config));
+      trainer->Iterate();  // warm-up: allocator, first-touch, Adam state
+      const learner::RolloutBatch batch = trainer->Collect();
+      // PPO updates on the same batch until the time is used (at least two).
+      int updates = 0;
+      double update_total = 0.0;
+      while (updates < 2 || update_total < seconds) {
+        update_total += trainer->ppo().Update(batch).update_seconds;
+        ++updates;
+      }
+      const double update_s = update_total / updates;
+      if (threads == 1) one_thread_s = update_s;
+      // Inference: one step for all envs, as an actor does.
+      policy::ActorCritic& net = trainer->ppo().net();
+      const torch::Tensor obs = batch.obs[0];
+      const torch::Tensor hidden = batch.hidden0;
+      const torch::Tensor starts = torch::zeros({batch.envs()});
+      int calls = 0;
+      const Clock::time_point start = Clock::now();
+      while (calls < 10 || SecondsSince(start) < seconds / 2) {
+        policy::Act(net, obs, hidden, starts, false, &trainer->ppo().generator());
+        ++calls;
+      }
+      const double act_s = SecondsSince(start);
+      std::printf("| %s | %lld | %lld x %lld | %d | %.4f | %.2f | %.0f | %.0f (%lld) |\n",
+                  kind.c_str(), static_cast<long long>(net->ParameterCount()),
+                  static_cast<long long>(batch.envs()), static_cast<long long>(batch.steps()),
+                  threads, update_s, one_thread_s / update_s,
+                  batch.envs() * batch.steps() / update_s, calls * batch.envs() / act_s,
+                  static_cast<long long>(batch.envs()));
+      std::fflush(stdout);
+      if (absl::GetFlag(FLAGS_profile) && threads == 1) {
+        profiles.push_back({kind, learner::ProfileOps([&] { trainer->ppo().Update(batch); })});
+      }
+    }
+  }
+  for (const auto& [kind, profile] : profiles) PrintProfile(kind, profile);
+  return absl::OkStatus();
+}
+
+absl::Status RunBenchTrain(const CommandContext& context) {
+  InstallStopSignalHandlers();
+  const int actors = absl::GetFlag(FLAGS_actors);
+  const int64_t steps = absl::GetFlag(FLAGS_steps) > 0 ? absl::GetFlag(FLAGS_steps) : 48000;
+  const std::string base =
+      absl::StrCat(std::filesystem::temp_directory_path().string(), "/crowdrl-bench-train-",
+                   getpid());
+  struct Row {
+    std::string mode;
+    LocalRunResult result;
+    double wall_s;
+    int envs;
+    // Samples per second the PPO update alone consumes: E x T over the mean
+    // update time of the run's curves (0 when unknown).
+    double learner_bound = 0.0;
+    int update_threads = 1;
+  };
+  std::vector<Row> rows;
+  for (const std::string& mode : absl::GetFlag(FLAGS_modes)) {
+    CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig config,
+                             ResolveRunConfig(context, {absl::StrCat("distributed.mode=", mode),
+                                                  absl::StrCat("ppo.total_env_steps=", steps),
+                                                  "checkpoint.every_updates=0",
+                                                  "checkpoint.every_seconds=0"}));
+    CROWDRL_ASSIGN_OR_RETURN(const std::string split, SplitEnvs(config, actors));
+    CROWDRL_ASSIGN_OR_RETURN(config, OverrideRunConfig(config, {split}));
+    const std::string run_dir = absl::StrCat(base, "/", mode);
+    std::error_code ec;
+    std::filesystem::remove_all(run_dir, ec);
+    const Clock::time_point start = Clock::now();
+    LocalRunOptions local = LocalRunFlags(run_dir, actors);
+    local.prefix = absl::StrCat("crowdrl bench train (", mode, ")");
+    local.progress_interval_s = 5.0;
+    CROWDRL_ASSIGN_OR_RETURN(LocalRunResult result, RunLocal(config, local));
+    Row row{mode, result, SecondsSince(start), config.distributed().envs_per_actor()};
+    if (absl::StatusOr<experiments::Curves> curves =
+            experiments::ReadCurves(run_dir + "/curves.csv");
+        curves.ok() && curves->columns.count("update_seconds") > 0) {
+      const std::vector<double>& u = curves->columns.at("update_seconds");
+      double sum = 0.0;
+      for (double v : u) sum += v;
+      if (!u.empty() && sum > 0) {
+        row.learner_bound = static_cast<double>(config.ppo().num_envs()) *
+                            config.ppo().num_steps() * static_cast<double>(u.size()) / sum;
+      }
+    }
+    row.update_threads = learner::UpdateThreads(config.ppo(), mode == "sync");
+    rows.push_back(row);
+    if (StopRequested()) break;
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(base, ec);
+  std::string table =
+      "| mode | actors | envs/actor | update threads | env steps | updates | wall (s) | "
+      "env steps/s (whole run) | env steps/s (steady) | learner-only bound (env steps/s) | "
+      "steady / bound | dropped chunks |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row& r : rows) {
+    int64_t dropped = 0;
+    for (const auto& [reason, count] : r.result.final.dropped_by_reason) dropped += count;
+    absl::StrAppendFormat(
+        &table, "| %s | %d | %d | %d | %d | %d | %.1f | %.0f | %.0f | %.0f | %.2f | %d |\n",
+        r.mode, actors, r.envs, r.update_threads, r.result.final.counters.env_steps,
+        r.result.final.counters.updates, r.wall_s,
+        r.result.final.counters.env_steps / std::max(1e-9, r.wall_s),
+        r.result.steady_env_steps_per_s, r.learner_bound,
+        r.learner_bound > 0 ? r.result.steady_env_steps_per_s / r.learner_bound : 0.0, dropped);
+  }
+  std::fputs(table.c_str(), stdout);
+  const std::string out = absl::GetFlag(FLAGS_out);
+  if (out.empty()) return absl::OkStatus();
+  JsonWriter json;
+  json.BeginObject().Field("actors", actors).Key("results").BeginArray();
+  for (const Row& r : rows) {
+    json.BeginObject()
+        .Field("mode", r.mode)
+        .Field("envs_per_actor", r.envs)
+        .Key("env_steps").Int(r.result.final.counters.env_steps)
+        .Key("updates").Int(r.result.final.counters.updates)
+        .Field("wall_time_s", r.wall_s)
+        .Field("env_steps_per_s", r.result.final.counters.env_steps / std::max(1e-9, r.wall_s))
+        .Field("steady_env_steps_per_s", r.result.steady_env_steps_per_s)
+        .Field("update_threads", r.update_threads)
+        .Field("learner_only_env_steps_per_s", r.learner_bound)
+        .EndObject();
+  }
+  json.EndArray().EndObject();
+  return WriteText(out, json.str() + "\n");
+}
+
+}  // namespace crowdrl::cli

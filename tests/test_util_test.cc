@@ -1,0 +1,94 @@
+// The test helpers' promise that a test leaves nothing behind: its temp dirs
+// go when it passes (and stay, printed, when it fails), and the processes it
+// started end with it, children included.
+#include "tests/test_util.h"
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "gtest/gtest.h"
+
+namespace crowdrl::testing {
+namespace {
+
+// Run only as a child of the tests below (CROWDRL_TEST_UTIL_HELPER=PATH[:fail]):
+// makes a temp dir, writes its path to PATH, and passes or fails.
+TEST(TestUtilHelper, MakesADirAndPassesOrFails) {
+  const char* spec = std::getenv("CROWDRL_TEST_UTIL_HELPER");
+  if (spec == nullptr) GTEST_SKIP() << "a helper of TestUtilTest";
+  std::string path = spec;
+  const bool fail = path.size() > 5 && path.substr(path.size() - 5) == ":fail";
+  if (fail) path.resize(path.size() - 5);
+  const std::string dir = MakeTempDir("helper");
+  std::ofstream(dir + "/a_file") << "x";
+  std::ofstream(path) << dir;
+  if (fail) ADD_FAILURE() << "failing on purpose";
+}
+
+// Runs this binary's helper test in a child process; the dir it made.
+std::string RunHelper(const std::string& name, bool fail, std::string* output) {
+  const std::string record = MakeTempDir(name) + "/dir.txt";
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const int code = RunProgram(
+      {"env", "CROWDRL_TEST_UTIL_HELPER=" + record + (fail ? ":fail" : ""), self,
+       "--gtest_filter=TestUtilHelper.MakesADirAndPassesOrFails"},
+      "", output);
+  EXPECT_EQ(code, fail ? 1 : 0) << *output;
+  return ReadFileOrDie(record);
+}
+
+TEST(TestUtilTest, ATempDirIsRemovedWhenItsTestPasses) {
+  std::string output;
+  const std::string dir = RunHelper("passing", /*fail=*/false, &output);
+  ASSERT_FALSE(dir.empty());
+  EXPECT_FALSE(std::filesystem::exists(dir)) << output;
+}
+
+TEST(TestUtilTest, ATempDirIsKeptAndPrintedWhenItsTestFails) {
+  std::string output;
+  const std::string dir = RunHelper("failing", /*fail=*/true, &output);
+  ASSERT_FALSE(dir.empty());
+  EXPECT_TRUE(std::filesystem::exists(dir + "/a_file"));
+  EXPECT_NE(output.find("KEPT"), std::string::npos) << output;
+  EXPECT_NE(output.find(dir), std::string::npos) << output;
+  std::filesystem::remove_all(dir);
+}
+
+// The file's contents; "" while it does not exist.
+std::string ReadIfThere(const std::string& path) {
+  std::ifstream in(path);
+  std::string s;
+  std::getline(in, s);
+  return s;
+}
+
+bool Gone(pid_t pid) {
+  if (::kill(pid, 0) != 0) return errno == ESRCH;
+  // Still there as a zombie waiting for init to reap it counts as gone.
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string pid_field, comm, state;
+  stat >> pid_field >> comm >> state;
+  return state == "Z" || state == "X";
+}
+
+TEST(TestUtilTest, EndingAChildProcessEndsWhatItStarted) {
+  const std::string dir = MakeTempDir("group");
+  const std::string pid_file = dir + "/grandchild.pid";
+  auto child = ChildProcess::StartProgram(
+      {"sh", "-c", "sleep 300 & echo $! > " + pid_file + "; wait"}, dir + "/log");
+  ASSERT_TRUE(WaitFor([&] { return !ReadIfThere(pid_file).empty(); }, 10));
+  const pid_t grandchild = std::stoi(ReadIfThere(pid_file));
+  ASSERT_FALSE(Gone(grandchild));
+  child.reset();
+  EXPECT_TRUE(WaitFor([&] { return Gone(grandchild); }, 10))
+      << "the child's own child " << grandchild << " outlived it";
+}
+
+}  // namespace
+}  // namespace crowdrl::testing
