@@ -158,6 +158,7 @@ Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::Ac
       validator_(config) {}
 
 Learner::~Learner() {
+  if (validation_.thread.joinable()) validation_.thread.join();
   if (server_ != nullptr) server_->Shutdown(0.0);
 }
 
@@ -405,7 +406,6 @@ absl::Status Learner::Update() {
     best_.Add(e.episode_return());
   }
   Publish();
-  // The actors step on with the new weights while the learner validates them.
   if (validator_.enabled()) {
     CROWDRL_RETURN_IF_ERROR(MaybeValidate());
   } else {
@@ -481,7 +481,7 @@ absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::Episo
 
 absl::Status Learner::MaybeWriteBest() {
   if (!best_.TakeImprovement()) return absl::OkStatus();
-  return WriteBest([this](JsonWriter& json) {
+  return WriteBest(ppo_.net(), counters_, [this](JsonWriter& json) {
     json.Field("selected_by", std::string("training_return"))
         .Field("mean_return", best_.best())
         .Field("window", best_.window());
@@ -489,27 +489,48 @@ absl::Status Learner::MaybeWriteBest() {
 }
 
 absl::Status Learner::MaybeValidate() {
+  CROWDRL_RETURN_IF_ERROR(FinishValidation(/*wait=*/false));
   // Every N updates, and the final weights too.
   if (!validator_.Due(counters_.updates) &&
       counters_.env_steps < config_.ppo().total_env_steps()) {
     return absl::OkStatus();
   }
-  const Clock::time_point start = Clock::now();
-  const env::EvalMetrics m = validator_.Run(ppo_.net());
-  const double seconds = SecondsSince(start);
+  CROWDRL_RETURN_IF_ERROR(FinishValidation(/*wait=*/true));
+  RunningValidation& v = validation_;
+  if (!v.net) {
+    CROWDRL_ASSIGN_OR_RETURN(v.net, policy::MakeNetwork(config_));
+  }
+  CROWDRL_RETURN_IF_ERROR(policy::DeserializeWeights(policy::SerializeWeights(ppo_.net()), v.net));
+  v.counters = counters_;
+  v.done = false;
+  v.thread = std::thread([this] {
+    RunningValidation& r = validation_;
+    const Clock::time_point start = Clock::now();
+    r.metrics = validator_.Run(r.net);
+    r.seconds = SecondsSince(start);
+    r.done = true;
+  });
+  return absl::OkStatus();
+}
+
+absl::Status Learner::FinishValidation(bool wait) {
+  RunningValidation& v = validation_;
+  if (!v.thread.joinable() || (!wait && !v.done)) return absl::OkStatus();
+  v.thread.join();
+  const env::EvalMetrics& m = v.metrics;
   CROWDRL_RETURN_IF_ERROR(AppendToFile(
       ValidationPath(options_.run_dir),
-      Validator::CsvRow(counters_.updates, counters_.env_steps, m, seconds)));
+      Validator::CsvRow(v.counters.updates, v.counters.env_steps, m, v.seconds)));
   const ValidationScore score{m.success_rate, m.mean_return};
   const bool improved = !best_validation_.has_value() || BetterValidation(score, *best_validation_);
   std::fprintf(stderr,
                "crowdrl learner: validation at update %lld: SR %.3f, collision %.3f, timeout "
                "%.3f over %d cases (%.1f s)%s\n",
-               static_cast<long long>(counters_.updates), m.success_rate, m.collision_rate,
-               m.timeout_rate, m.episodes, seconds, improved ? "; the best so far" : "");
+               static_cast<long long>(v.counters.updates), m.success_rate, m.collision_rate,
+               m.timeout_rate, m.episodes, v.seconds, improved ? "; the best so far" : "");
   if (!improved) return absl::OkStatus();
   best_validation_ = score;
-  return WriteBest([this, &m](JsonWriter& json) {
+  return WriteBest(v.net, v.counters, [this, &m](JsonWriter& json) {
     json.Field("selected_by", std::string("validation"))
         .Field("validation_success_rate", m.success_rate)
         .Field("validation_collision_rate", m.collision_rate)
@@ -520,16 +541,17 @@ absl::Status Learner::MaybeValidate() {
   });
 }
 
-absl::Status Learner::WriteBest(const std::function<void(JsonWriter&)>& score) {
+absl::Status Learner::WriteBest(policy::ActorCritic net, const TrainingCounters& counters,
+                               const std::function<void(JsonWriter&)>& score) {
   // Weights only (what eval and render need); best.json after best.pt, both
   // atomic, so a reader sees a complete pair or the previous one.
-  CROWDRL_RETURN_IF_ERROR(SaveCheckpoint(BestPath(options_.run_dir), config_, counters_,
-                                         ppo_.net(), nullptr, nullptr));
-  best_update_ = counters_.updates;
+  CROWDRL_RETURN_IF_ERROR(
+      SaveCheckpoint(BestPath(options_.run_dir), config_, counters, net, nullptr, nullptr));
+  best_update_ = counters.updates;
   JsonWriter json;
   json.BeginObject()
-      .Key("update").Int(counters_.updates)
-      .Key("env_steps").Int(counters_.env_steps);
+      .Key("update").Int(counters.updates)
+      .Key("env_steps").Int(counters.env_steps);
   score(json);
   json.EndObject();
   return WriteFileAtomically(BestInfoPath(options_.run_dir), json.str() + "\n");
@@ -619,6 +641,7 @@ absl::Status Learner::Run() {
                  "directory and restart with --resume\n",
                  std::string(status.message()).c_str(),
                  last_checkpoint_.empty() ? "none" : last_checkpoint_.c_str());
+    if (validation_.thread.joinable()) validation_.thread.join();  // its result is lost
     server_->Shutdown(0.0);
     WriteSummary(status).IgnoreError();
     return status;
@@ -635,6 +658,8 @@ absl::Status Learner::Run() {
   }
   SyncMetrics();
   server_->Shutdown(1.0);
+  // The final weights' validation ran while the actors were told and left.
+  status = FinishValidation(/*wait=*/true);
   const absl::Status summary = WriteSummary(status);
   return status.ok() ? summary : status;
 }

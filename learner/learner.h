@@ -132,10 +132,17 @@ class Learner {
   // checkpoints/best.pt and best.json when the moving-average return improved
   // (validation off).
   absl::Status MaybeWriteBest();
-  // Validates the current weights when due; best.pt when they score best.
+  // When due, starts validating a copy of the current weights on a thread of
+  // its own, so that training and the actors go on meanwhile; a validation
+  // still running is finished first.
   absl::Status MaybeValidate();
-  // best.pt, then best.json with `score` (fields of the selection), atomically.
-  absl::Status WriteBest(const std::function<void(JsonWriter&)>& score);
+  // Records the running validation once it is done (wait: waits for it):
+  // validation.csv, and best.pt when it scores best.
+  absl::Status FinishValidation(bool wait);
+  // best.pt (`net` at `counters`), then best.json with `score` (fields of
+  // the selection), atomically.
+  absl::Status WriteBest(policy::ActorCritic net, const TrainingCounters& counters,
+                         const std::function<void(JsonWriter&)>& score);
   absl::Status WriteState();
   absl::Status AppendCurve(const PpoStats& stats, const std::vector<v1::EpisodeOutcome>& episodes,
                            double mean_lag, int chunks);
@@ -169,6 +176,17 @@ class Learner {
   int64_t best_update_ = -1;                // update of checkpoints/best.pt
   Validator validator_;                     // checkpoint.validate_every_updates
   std::optional<ValidationScore> best_validation_;  // of best.pt, validation on
+  // The validation running beside training (learner thread only; the thread
+  // itself touches only `net` and `metrics` until `done`).
+  struct RunningValidation {
+    std::thread thread;
+    policy::ActorCritic net{nullptr};  // the weights of `counters`, reused
+    TrainingCounters counters;
+    std::atomic<bool> done{false};
+    env::EvalMetrics metrics;
+    double seconds = 0.0;
+  };
+  RunningValidation validation_;
   int64_t chunks_used_ = 0;
   std::map<std::string, int64_t> dropped_;
   PpoStats last_stats_;

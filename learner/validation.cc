@@ -37,15 +37,11 @@ env::EvalMetrics Validator::Run(const policy::ActorCritic& net) const {
   options.threads = 1;
   // One intra-op thread, as `crowdrl eval`'s workers run: the same weights on
   // the same cases give the same episodes there and here.
-  const int threads = torch::get_num_threads();
   torch::set_num_threads(1);
   const env::RobotPolicyFactory factory = [&net]() -> std::unique_ptr<env::RobotPolicy> {
     return std::make_unique<policy::LearnedRobotPolicy>(net);
   };
-  const env::EvalMetrics m =
-      env::SummarizeEpisodes(env::RunEpisodes(params_, reward_, seeds_, factory, options));
-  torch::set_num_threads(threads);
-  return m;
+  return env::SummarizeEpisodes(env::RunEpisodes(params_, reward_, seeds_, factory, options));
 }
 
 const char* Validator::CsvHeader() {

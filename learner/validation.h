@@ -38,9 +38,9 @@ class Validator {
   int cases() const { return static_cast<int>(seeds_.size()); }
   uint32_t first_seed() const { return seeds_.empty() ? 0 : seeds_.front(); }
 
-  // Runs every validation case with the Gaussian's mean on one thread (the
-  // learner's; the other cores keep the actors stepping). Leaves `net` in
-  // eval mode; the next PPO update puts it back in training mode.
+  // Runs every validation case with the Gaussian's mean on the calling
+  // thread, whose LibTorch intra-op threads it sets to 1 (the learner calls
+  // it on a thread of its own, beside training). Leaves `net` in eval mode.
   env::EvalMetrics Run(const policy::ActorCritic& net) const;
 
   // validation.csv: its header and one row.

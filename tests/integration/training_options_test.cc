@@ -156,6 +156,17 @@ TEST(TrainingOptionsTest, ValidationChoosesBestAndSurvivesResume) {
   ASSERT_EQ(results.values_size(), 1);
   EXPECT_NEAR(Num(results.values(0), "success_rate"), rows[2].at("success_rate"), 1e-8);
   EXPECT_NEAR(Num(results.values(0), "mean_return"), rows[2].at("mean_return"), 1e-6);
+  // best.pt holds the weights that were validated (validation runs beside
+  // training, on a copy of them), not those of a later update.
+  const CommandResult best_eval =
+      RunCrowdrl({"eval", "--checkpoint=" + dir + "/checkpoints/best.pt", "--cases=6",
+                  "--first_seed=425", "--out=" + dir + "/best6.json"},
+                 120);
+  ASSERT_EQ(best_eval.exit_code, 0) << best_eval.err;
+  const auto best_results = Field(ReadJson(dir + "/best6.json"), "results").list_value();
+  ASSERT_EQ(best_results.values_size(), 1);
+  EXPECT_NEAR(Num(best_results.values(0), "mean_return"), rows[best_row].at("mean_return"),
+              1e-6);
 
   // A resume keeps the rows up to its checkpoint and the bar to beat.
   std::vector<std::string> resume = args(9600);
