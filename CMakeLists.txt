@@ -1,7 +1,11 @@
 # crowdrl: distributed actor-learner PPO for robot crowd navigation.
-# One library target per folder; dependencies point one way:
-#   proto <- common <- policy (torch) <- learner <- cli
-#   env (Eigen + abseil only) <- policy, cli
+# One library target per folder (learner/ has two); dependencies point one way:
+#   env (Eigen + abseil only)
+#   proto <- common (config, files, metrics, TLS; reads env's parameter structs)
+#   common, env <- policy (torch) <- actor, learner <- cli
+#   common, proto <- learner_service (no torch, no env) <- learner
+#   common, env <- experiments (no torch) <- cli
+# docs/development.md has the table; tests/include_rules_test.cc enforces it.
 cmake_minimum_required(VERSION 3.25)
 project(crowdrl VERSION 0.1.0 LANGUAGES CXX)
 

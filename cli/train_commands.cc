@@ -227,7 +227,6 @@ absl::Status RunLearner(const CommandContext& context) {
   CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::Learner> learner,
                            learner::Learner::Create(config, options));
   const std::string address = absl::StrCat(host, ":", learner->port());
-  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/learner.address", address + "\n"));
   if (!options.metrics_address.empty()) {
     CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/metrics.address",
                                                 learner->metrics_address() + "\n"));
@@ -240,6 +239,8 @@ absl::Status RunLearner(const CommandContext& context) {
                address.c_str(), security_description.c_str(),
                config.distributed().mode().c_str(), config.ppo().num_envs(),
                config.ppo().num_steps(), Thousands(config.ppo().total_env_steps()).c_str());
+  // Last: whoever finds the address file also finds the lines above.
+  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/learner.address", address + "\n"));
   CROWDRL_RETURN_IF_ERROR(learner->Run());
   std::fprintf(stderr, "crowdrl learner: %s\n", ProgressLine(learner->progress()).c_str());
   return absl::OkStatus();

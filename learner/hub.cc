@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "env/seeds.h"
 
 namespace crowdrl::learner {
 
@@ -43,9 +42,9 @@ absl::StatusOr<v1::Lease> LearnerHub::GrantLease(const v1::RegisterRequest& requ
   }
   const int num_envs =
       request.num_envs() > 0 ? request.num_envs() : options_.config.distributed().envs_per_actor();
-  if (num_envs > env::kMaxEnvsPerActor || request.num_envs() < 0) {
+  if (num_envs > options_.max_envs_per_actor || request.num_envs() < 0) {
     return absl::InvalidArgumentError(absl::StrCat(
-        "num_envs must be in [0, ", env::kMaxEnvsPerActor, "], got ", request.num_envs()));
+        "num_envs must be in [0, ", options_.max_envs_per_actor, "], got ", request.num_envs()));
   }
   const ChunkSpec spec{options_.config.ppo().num_steps(), num_envs, options_.obs_dim,
                        options_.gru_hidden};

@@ -103,6 +103,9 @@ struct HubOptions {
   v1::RunConfig config;        // sent with every lease
   int64_t obs_dim = 0;         // D
   int64_t gru_hidden = 0;      // G
+  // The most envs a lease may have: env::kMaxEnvsPerActor, the bound of the
+  // seed layout, passed in by the learner (this target does not see env/).
+  int max_envs_per_actor = 0;
   int64_t initial_version = 0;
   uint64_t leases_issued = 0;  // seed streams already used in this run dir
   // Called (under the hub's lock) with the new leases_issued count before a

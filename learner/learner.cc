@@ -277,6 +277,7 @@ absl::Status Learner::Prepare() {
   hub.config = config_;
   hub.obs_dim = env::CrowdEnv::ObservationSize(ToEnvParams(config_.env()));
   hub.gru_hidden = ppo_.net()->dims().gru_hidden;
+  hub.max_envs_per_actor = env::kMaxEnvsPerActor;
   hub.initial_version = version;
   hub.leases_issued = leases_issued_;
   hub.persist_leases = [this](uint64_t issued) {

@@ -14,7 +14,6 @@
 #include "absl/strings/str_cat.h"
 #include "common/security.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
-#include "env/seeds.h"
 #include "learner/chunk_validation.h"
 
 namespace crowdrl::learner {
@@ -374,7 +373,8 @@ absl::StatusOr<std::unique_ptr<LearnerServer>> LearnerServer::Start(
   // No message from an actor is bigger than a chunk of the most envs a lease
   // may have (Register refuses K whose chunks would exceed the limit): read
   // nothing larger, so concurrent huge messages cannot inflate the learner.
-  const ChunkSpec largest{hub->options().config.ppo().num_steps(), env::kMaxEnvsPerActor,
+  const ChunkSpec largest{hub->options().config.ppo().num_steps(),
+                          hub->options().max_envs_per_actor,
                           hub->options().obs_dim, hub->options().gru_hidden};
   builder.SetMaxReceiveMessageSize(
       static_cast<int>(std::min<int64_t>(limit, MaxChunkBytes(largest))));

@@ -207,9 +207,7 @@ CommandResult RunCrowdrl(const std::vector<std::string>& args, int timeout_s) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  // Whatever it started and left running goes with it.
-  KillGroup(pid);
-  ForgetGroup(pid);
+  // Whatever it started and left running ends with the test (CleanupListener).
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   const int out_fd = ::open(out_path.c_str(), O_RDONLY);
   const int err_fd = ::open(err_path.c_str(), O_RDONLY);
@@ -248,12 +246,11 @@ std::unique_ptr<ChildProcess> ChildProcess::StartProgram(const std::vector<std::
 }
 
 ChildProcess::~ChildProcess() {
-  // The group: the process, and what it started that outlived it.
+  if (exit_.has_value()) return;  // what it started ends with the test
+  // Still running: it and what it started go now.
   KillGroup(pid_);
-  if (!exit_.has_value()) {
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-  }
+  int status = 0;
+  ::waitpid(pid_, &status, 0);
   ForgetGroup(pid_);
 }
 

@@ -40,9 +40,11 @@ CommandResult RunCrowdrl(const std::vector<std::string>& args,
                          int timeout_s = 120);
 
 // A crowdrl process running in the background (stdout + stderr to a log
-// file), in a process group of its own. The destructor kills the group
-// (the process and whatever it started that is still running), and so does
-// the end of the test that started it, so no test leaves processes behind.
+// file), in a process group of its own. The destructor of a handle whose
+// process still runs kills the group (the process and whatever it started);
+// the end of the test kills every group its children led, so no test leaves
+// processes behind, while a test that ends a process itself can still watch
+// what that process started.
 class ChildProcess {
  public:
   static std::unique_ptr<ChildProcess> Start(const std::vector<std::string>& args,

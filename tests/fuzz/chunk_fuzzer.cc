@@ -8,6 +8,7 @@
 
 #include "common/tensor_codec.h"
 #include "crowdrl/v1/learner.pb.h"
+#include "env/seeds.h"
 #include "learner/chunk_validation.h"
 #include "learner/hub.h"
 #include "tests/fuzz/fuzz_target.h"
@@ -42,6 +43,7 @@ const Fixture& Hub() {
     o.config.mutable_distributed()->set_credits(2);
     o.obs_dim = kSpec.obs_dim;
     o.gru_hidden = kSpec.gru_hidden;
+    o.max_envs_per_actor = crowdrl::env::kMaxEnvsPerActor;
     o.initial_version = 2;
     Fixture f;
     f.hub = new LearnerHub(o);

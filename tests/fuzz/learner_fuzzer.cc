@@ -17,6 +17,7 @@
 #include "common/config.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "env/crowd_env.h"
+#include "env/seeds.h"
 #include "learner/batch_assembler.h"
 #include "learner/best_tracker.h"
 #include "learner/hub.h"
@@ -74,6 +75,7 @@ Fixture& Get() {
     auto net = crowdrl::policy::MakeNetwork(sync);
     if (!net.ok()) Fail("no network");
     o.gru_hidden = (*net)->dims().gru_hidden;
+    o.max_envs_per_actor = crowdrl::env::kMaxEnvsPerActor;
     if (o.obs_dim != kObsDim || o.gru_hidden != kGru) {
       Fail("the config's D or G no longer match the seed corpus: regenerate it");
     }

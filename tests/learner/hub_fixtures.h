@@ -9,6 +9,7 @@
 #include "common/config.h"
 #include "common/tensor_codec.h"
 #include "env/crowd_env.h"
+#include "env/seeds.h"
 #include "gtest/gtest.h"
 #include "learner/hub.h"
 #include "tests/tensor_fill.h"
@@ -27,6 +28,7 @@ inline HubOptions Options() {
   o.config = TestConfig();
   o.obs_dim = env::CrowdEnv::ObservationSize(ToEnvParams(o.config.env()));
   o.gru_hidden = 5;
+  o.max_envs_per_actor = env::kMaxEnvsPerActor;
   o.initial_version = 3;
   return o;
 }
