@@ -193,7 +193,8 @@ absl::Status RunReport(const CommandContext& context) {
   }
   options.render_episode = [](const experiments::RunInfo& run,
                               int index) -> absl::StatusOr<std::string> {
-    CROWDRL_ASSIGN_OR_RETURN(const Scene scene, SceneFromCheckpoint(run.checkpoint, CommandContext{}, {}));
+    CROWDRL_ASSIGN_OR_RETURN(const Scene scene,
+                             SceneFromCheckpoint(run.checkpoint, CommandContext{}, {}));
     const v1::EvalConfig& ev = scene.config.eval();
     CROWDRL_ASSIGN_OR_RETURN(const std::vector<uint32_t> seeds,
                              env::EvaluationSeeds(ev.protocol(), index + 1));

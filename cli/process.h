@@ -4,7 +4,6 @@
 #ifndef CROWDRL_CLI_PROCESS_H_
 #define CROWDRL_CLI_PROCESS_H_
 
-#include <signal.h>
 #include <sys/types.h>
 
 #include <cstdint>
