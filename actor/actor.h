@@ -8,13 +8,16 @@
 // learner has not acknowledged are kept and re-sent in the next session (at
 // most kMaxResends times); a chunk the learner refuses or that cannot be
 // delivered is counted as lost, never dropped silently.
+//
+// The parts: LearnerClient (the RPCs), WeightsMailbox (weights from the
+// watch thread), ChunkOutbox (unacked chunks, credits, resends and their
+// account) and ActorMetrics; actor.cc runs sessions out of them.
 #ifndef CROWDRL_ACTOR_ACTOR_H_
 #define CROWDRL_ACTOR_ACTOR_H_
 
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include "absl/status/status.h"
@@ -22,8 +25,6 @@
 #include "common/security_files.h"
 
 namespace crowdrl::actor {
-
-inline constexpr int kMaxResends = 3;
 
 struct ActorOptions {
   std::string learner_address;  // HOST:PORT

@@ -34,6 +34,9 @@ crowdrl_test(env_test unit
   SOURCES env/rng_test.cc env/orca_test.cc env/reward_test.cc env/crowd_env_test.cc
           env/env_batch_test.cc env/evaluate_test.cc
   LIBS crowdrl_env crowdrl_common)
+crowdrl_test(actor_test unit
+  SOURCES actor/chunk_outbox_test.cc actor/weights_mailbox_test.cc
+  LIBS crowdrl_actor_session)
 crowdrl_test(common_test unit
   SOURCES common/config_test.cc common/csv_test.cc common/learner_proto_test.cc
           common/metrics_server_test.cc

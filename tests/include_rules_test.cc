@@ -50,6 +50,10 @@ std::vector<Rule> Rules() {
       {"env", {}, env},
       {"common", {}, common},
       {"policy", {}, policy},
+      // The torch-free session parts (actor/CMakeLists.txt).
+      {"actor",
+       {"actor_metrics", "chunk_outbox", "learner_client", "weights_mailbox"},
+       with({"actor", "common", "env", "absl", "grpcpp", "grpc", "prometheus"}, proto)},
       {"actor", {}, with({"actor", "grpcpp", "grpc", "prometheus"}, policy)},
       // The torch-free service target (learner/CMakeLists.txt).
       {"learner",
@@ -149,6 +153,9 @@ TEST(IncludeRulesTest, TheRulesForbidWhatTheyMustForbid) {
   }
   for (const char* top : {"torch", "policy", "env"}) {
     EXPECT_FALSE(allows("learner", "hub.cc", top)) << top;
+  }
+  for (const char* top : {"torch", "ATen", "policy", "learner"}) {
+    EXPECT_FALSE(allows("actor", "chunk_outbox.cc", top)) << top;
   }
   for (const char* top : {"torch", "policy", "learner", "actor"}) {
     EXPECT_FALSE(allows("experiments", "x.cc", top)) << top;
