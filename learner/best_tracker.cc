@@ -26,4 +26,9 @@ bool BestTracker::TakeImprovement() {
   return true;
 }
 
+bool BetterValidation(const ValidationScore& a, const ValidationScore& b) {
+  if (a.success_rate != b.success_rate) return a.success_rate > b.success_rate;
+  return a.mean_return > b.mean_return;
+}
+
 }  // namespace crowdrl::learner

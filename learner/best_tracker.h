@@ -11,6 +11,14 @@
 
 namespace crowdrl::learner {
 
+// What best.pt is ranked by when validation is on.
+struct ValidationScore {
+  double success_rate = 0.0;
+  double mean_return = 0.0;
+};
+// Higher success rate first; equal rates go to the higher mean return.
+bool BetterValidation(const ValidationScore& a, const ValidationScore& b);
+
 class BestTracker {
  public:
   explicit BestTracker(int window) : window_(window) {}

@@ -5,10 +5,8 @@
 #include <filesystem>
 #include <thread>
 
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/strings/str_split.h"
 #include "common/config.h"
 #include "common/files.h"
 #include "common/json_writer.h"
@@ -17,8 +15,6 @@
 #include "common/stopwatch.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
-#include "google/protobuf/struct.pb.h"
-#include "google/protobuf/util/json_util.h"
 #include "policy/chunk_codec.h"
 #include "policy/policy.h"
 #include "policy/weights.h"
@@ -29,118 +25,11 @@ namespace {
 using Clock = SteadyClock;
 
 constexpr int kRecentEpisodes = 100;
-constexpr char kCurvesHeader[] =
-    "update,policy_version,env_steps,wall_time_s,env_steps_per_s,policy_loss,value_loss,"
-    "entropy,approx_kl,clip_fraction,grad_norm,explained_variance,lr,update_seconds,chunks,"
-    "mean_policy_lag,episodes,mean_return,success_rate,collision_rate,timeout_rate,"
-    "dropped_chunks";
-
-std::string CheckpointDir(const std::string& run_dir) { return run_dir + "/checkpoints"; }
-std::string StatePath(const std::string& run_dir) { return run_dir + "/learner_state.txt"; }
-std::string CurvesPath(const std::string& run_dir) { return run_dir + "/curves.csv"; }
-std::string ValidationPath(const std::string& run_dir) { return run_dir + "/validation.csv"; }
-
-struct PersistedState {
-  int64_t version_high = -1;  // -1: no state file
-  uint64_t leases_issued = 0;
-};
-
-absl::StatusOr<PersistedState> ReadState(const std::string& path) {
-  absl::StatusOr<std::string> text = ReadFileToString(path);
-  if (absl::IsNotFound(text.status())) return PersistedState{};
-  CROWDRL_RETURN_IF_ERROR(text.status());
-  PersistedState state;
-  for (absl::string_view line : absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
-    const std::vector<absl::string_view> kv = absl::StrSplit(line, ' ');
-    bool ok = kv.size() == 2;
-    if (ok && kv[0] == "policy_version_high") {
-      ok = absl::SimpleAtoi(kv[1], &state.version_high);
-    } else if (ok && kv[0] == "leases_issued") {
-      ok = absl::SimpleAtoi(kv[1], &state.leases_issued);
-    }
-    if (!ok) {
-      return absl::DataLossError(absl::StrCat(path, ": cannot parse line \"", line, "\""));
-    }
-  }
-  return state;
-}
-
-// Keeps `header` and the rows of updates <= `updates` (a resumed run redoes
-// what came after its checkpoint); the first column is the update.
-absl::Status TruncateCsv(const std::string& path, absl::string_view header, int64_t updates) {
-  absl::StatusOr<std::string> text = ReadFileToString(path);
-  std::string kept = absl::StrCat(header, "\n");
-  if (text.ok()) {
-    bool header = true;
-    for (absl::string_view line : absl::StrSplit(*text, '\n', absl::SkipEmpty())) {
-      if (header) {
-        header = false;
-        continue;
-      }
-      int64_t update = 0;
-      if (absl::SimpleAtoi(line.substr(0, line.find(',')), &update) && update <= updates) {
-        absl::StrAppend(&kept, line, "\n");
-      }
-    }
-  } else if (!absl::IsNotFound(text.status())) {
-    return text.status();
-  }
-  return WriteFileAtomically(path, kept);
-}
-
-// A number as curves.csv writes it: "nan", "inf" and "-inf" as such, so that
-// a diverging run shows; an empty cell is reserved for "undefined" (Opt).
-std::string Num(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return absl::StrFormat("%.9g", v);
-}
-std::string Opt(bool defined, double v) { return defined ? Num(v) : std::string(); }
-
-std::string BestPath(const std::string& run_dir) { return CheckpointDir(run_dir) + "/best.pt"; }
-std::string BestInfoPath(const std::string& run_dir) {
-  return CheckpointDir(run_dir) + "/best.json";
-}
-
-// What best.json records of the selection that chose best.pt.
-struct BestInfo {
-  int64_t update = -1;
-  std::optional<double> mean_return;           // selected_by "training_return"
-  std::optional<ValidationScore> validation;   // selected_by "validation"
-};
-
-// best.json (NOT_FOUND: none yet). A file without a finite score of either
-// kind is DATA_LOSS.
-absl::StatusOr<BestInfo> ReadBestInfo(const std::string& path) {
-  absl::StatusOr<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  google::protobuf::Struct info;
-  const auto& fields = info.fields();
-  auto finite = [&fields](const char* key) {
-    return fields.contains(key) && std::isfinite(fields.at(key).number_value());
-  };
-  if (!google::protobuf::util::JsonStringToMessage(*text, &info).ok() || !finite("update")) {
-    return absl::DataLossError(absl::StrCat(path, ": no update"));
-  }
-  BestInfo best;
-  best.update = static_cast<int64_t>(fields.at("update").number_value());
-  const bool by_validation = fields.contains("selected_by") &&
-                             fields.at("selected_by").string_value() == "validation";
-  if (by_validation && finite("validation_success_rate") && finite("validation_mean_return")) {
-    best.validation = ValidationScore{fields.at("validation_success_rate").number_value(),
-                                      fields.at("validation_mean_return").number_value()};
-  } else if (!by_validation && finite("mean_return")) {
-    best.mean_return = fields.at("mean_return").number_value();
-  } else {
-    return absl::DataLossError(absl::StrCat(path, ": no finite score of its selected_by"));
-  }
-  return best;
-}
 
 }  // namespace
 
 std::optional<std::string> LatestCheckpoint(const std::string& run_dir) {
-  const std::vector<std::string> all = ListCheckpoints(CheckpointDir(run_dir));
+  const std::vector<std::string> all = ListCheckpoints(RunDirectory(run_dir).checkpoints());
   if (all.empty()) return std::nullopt;
   return all.back();
 }
@@ -148,6 +37,7 @@ std::optional<std::string> LatestCheckpoint(const std::string& run_dir) {
 Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::ActorCritic net)
     : config_(config),
       options_(std::move(options)),
+      dir_(options_.run_dir),
       ppo_(net, config.ppo(), config.seed(),
            UpdateThreads(config.ppo(), config.distributed().mode() == "sync")),
       assembler_(
@@ -176,33 +66,24 @@ absl::StatusOr<std::unique_ptr<Learner>> Learner::Create(const v1::RunConfig& co
 }
 
 absl::Status Learner::Prepare() {
-  const std::string& dir = options_.run_dir;
-  CROWDRL_RETURN_IF_ERROR(MakeDirectories(CheckpointDir(dir)));
+  const std::string& dir = dir_.root();
   // One learner per run directory: a second one (a restarted pod while the
   // old one still checkpoints, a grid cell run twice) is refused.
-  absl::StatusOr<std::unique_ptr<FileLock>> lock = FileLock::TryAcquire(dir + "/learner.lock");
-  if (!lock.ok()) {
-    return absl::FailedPreconditionError(absl::StrCat(
-        "run directory ", dir, " is in use by another learner (", lock.status().message(), ")"));
-  }
-  run_dir_lock_ = std::move(*lock);
+  CROWDRL_RETURN_IF_ERROR(dir_.Acquire());
   const std::optional<std::string> latest = LatestCheckpoint(dir);
   if (latest.has_value() && !options_.resume) {
     return absl::FailedPreconditionError(absl::StrCat(
         "run directory ", dir, " already holds checkpoints (newest ", *latest,
         "): pass --resume to continue that run, or choose another --run_dir"));
   }
-  CROWDRL_ASSIGN_OR_RETURN(const PersistedState state, ReadState(StatePath(dir)));
+  CROWDRL_ASSIGN_OR_RETURN(const PersistedState state, dir_.ReadState());
+  const char* validation_header = validator_.enabled() ? Validator::CsvHeader() : nullptr;
   int64_t version = 0;
   if (options_.resume && latest.has_value()) {
     CROWDRL_ASSIGN_OR_RETURN(const std::string restored_from, RestoreNewestUsable());
     resumed_ = true;
     last_checkpoint_ = restored_from;
-    CROWDRL_RETURN_IF_ERROR(TruncateCsv(CurvesPath(dir), kCurvesHeader, counters_.updates));
-    if (validator_.enabled()) {
-      CROWDRL_RETURN_IF_ERROR(
-          TruncateCsv(ValidationPath(dir), Validator::CsvHeader(), counters_.updates));
-    }
+    CROWDRL_RETURN_IF_ERROR(dir_.TruncateTo(counters_.updates, validation_header));
     std::fprintf(stderr,
                  "crowdrl learner: resuming from %s: update %lld, %lld env steps, version %lld\n",
                  restored_from.c_str(), static_cast<long long>(counters_.updates),
@@ -212,8 +93,8 @@ absl::Status Learner::Prepare() {
     // The best so far stays the bar to beat after a resume, when it was
     // chosen the way this run chooses (a run that turns validation on or off
     // at resume starts its best afresh).
-    absl::StatusOr<BestInfo> best = ReadBestInfo(BestInfoPath(dir));
-    if (best.ok() && std::filesystem::exists(BestPath(dir))) {
+    absl::StatusOr<BestInfo> best = dir_.ReadBestInfo();
+    if (best.ok()) {
       if (validator_.enabled() && best->validation.has_value()) {
         best_validation_ = best->validation;
         best_update_ = best->update;
@@ -241,19 +122,9 @@ absl::Status Learner::Prepare() {
   } else {
     if (options_.resume) {
       std::fprintf(stderr, "crowdrl learner: no checkpoint in %s; starting a new run\n",
-                   CheckpointDir(dir).c_str());
+                   dir_.checkpoints().c_str());
     }
-    // A best.pt left by a run that died before its first checkpoint belongs
-    // to a run that no longer exists.
-    std::error_code ec;
-    std::filesystem::remove(BestPath(dir), ec);
-    std::filesystem::remove(BestInfoPath(dir), ec);
-    std::filesystem::remove(ValidationPath(dir), ec);
-    CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(CurvesPath(dir), absl::StrCat(kCurvesHeader, "\n")));
-    if (validator_.enabled()) {
-      CROWDRL_RETURN_IF_ERROR(
-          WriteFileAtomically(ValidationPath(dir), absl::StrCat(Validator::CsvHeader(), "\n")));
-    }
+    CROWDRL_RETURN_IF_ERROR(dir_.StartFresh(validation_header));
   }
   // A version this run dir has seen before gets a new number, so chunks made
   // by a previous learner's weights are recognised as stale.
@@ -261,17 +132,9 @@ absl::Status Learner::Prepare() {
   counters_.policy_version = version;
   version_high_ = version;
   leases_issued_ = state.leases_issued;
-  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(dir + "/config.textproto", ConfigToText(config_)));
+  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(dir_.config(), ConfigToText(config_)));
   CROWDRL_RETURN_IF_ERROR(WriteState());
-  // summary.json describes a learner that exited; one left by an earlier
-  // process would describe fewer updates than curves.csv, should this one
-  // die without writing its own (a second SIGTERM, a kill).
-  std::error_code stale;
-  std::filesystem::remove(dir + "/summary.json", stale);
-  if (stale) {
-    return absl::InternalError(
-        absl::StrCat("cannot remove the previous ", dir, "/summary.json: ", stale.message()));
-  }
+  CROWDRL_RETURN_IF_ERROR(dir_.RemoveSummary());
 
   HubOptions hub;
   hub.config = config_;
@@ -306,7 +169,7 @@ absl::Status Learner::Prepare() {
 absl::StatusOr<std::string> Learner::RestoreNewestUsable() {
   std::vector<FailedCheckpoint> failed;
   absl::StatusOr<std::string> restored = LoadNewestUsable(
-      CheckpointDir(options_.run_dir),
+      dir_.checkpoints(),
       [this](const std::string& path) -> absl::Status {
         // A partly loaded checkpoint is overwritten by the next load.
         CROWDRL_ASSIGN_OR_RETURN(
@@ -345,9 +208,7 @@ void Learner::Publish() {
 
 absl::Status Learner::WriteState() {
   std::lock_guard<std::mutex> lock(state_mu_);
-  return WriteFileAtomically(StatePath(options_.run_dir),
-                             absl::StrCat("policy_version_high ", version_high_.load(),
-                                          "\nleases_issued ", leases_issued_.load(), "\n"));
+  return dir_.WriteState(PersistedState{version_high_.load(), leases_issued_.load()});
 }
 
 void Learner::Ack(const QueuedChunk& q, bool accepted, int code, const std::string& reason,
@@ -464,20 +325,32 @@ absl::Status Learner::Update() {
 absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::EpisodeOutcome>& eps,
                                   double mean_lag, int chunks) {
   const OutcomeCounts outcomes = CountOutcomes(eps);
-  const double n = static_cast<double>(eps.size());
-  int64_t dropped = 0;
-  for (const auto& [reason, count] : dropped_) dropped += count;
-  const double wall = SecondsSince(start_);
-  const std::string row = absl::StrCat(
-      counters_.updates, ",", counters_.policy_version, ",", counters_.env_steps, ",",
-      Num(wall), ",", Num((counters_.env_steps - start_env_steps_) / std::max(1e-9, wall)), ",",
-      Num(s.policy_loss), ",", Num(s.value_loss), ",", Num(s.entropy), ",", Num(s.approx_kl),
-      ",", Num(s.clip_fraction), ",", Num(s.grad_norm), ",", Num(s.explained_variance), ",",
-      Num(s.lr), ",", Num(s.update_seconds), ",", chunks, ",", Num(mean_lag), ",", eps.size(),
-      ",", Opt(n > 0, outcomes.returns / n), ",", Opt(n > 0, outcomes.reach_goal / n), ",",
-      Opt(n > 0, outcomes.collision / n), ",", Opt(n > 0, outcomes.timeout / n), ",", dropped,
-      "\n");
-  return AppendToFile(CurvesPath(options_.run_dir), row);
+  const double n = std::max<double>(1.0, static_cast<double>(eps.size()));
+  CurveRow row;
+  row.update = counters_.updates;
+  row.policy_version = counters_.policy_version;
+  row.env_steps = counters_.env_steps;
+  row.wall_time_s = SecondsSince(start_);
+  row.env_steps_per_s =
+      (counters_.env_steps - start_env_steps_) / std::max(1e-9, row.wall_time_s);
+  row.policy_loss = s.policy_loss;
+  row.value_loss = s.value_loss;
+  row.entropy = s.entropy;
+  row.approx_kl = s.approx_kl;
+  row.clip_fraction = s.clip_fraction;
+  row.grad_norm = s.grad_norm;
+  row.explained_variance = s.explained_variance;
+  row.lr = s.lr;
+  row.update_seconds = s.update_seconds;
+  row.chunks = chunks;
+  row.mean_policy_lag = mean_lag;
+  row.episodes = static_cast<int64_t>(eps.size());
+  row.mean_return = outcomes.returns / n;
+  row.success_rate = outcomes.reach_goal / n;
+  row.collision_rate = outcomes.collision / n;
+  row.timeout_rate = outcomes.timeout / n;
+  for (const auto& [reason, count] : dropped_) row.dropped_chunks += count;
+  return dir_.AppendCurve(row);
 }
 
 absl::Status Learner::MaybeWriteBest() {
@@ -519,8 +392,7 @@ absl::Status Learner::FinishValidation(bool wait) {
   if (!v.thread.joinable() || (!wait && !v.done)) return absl::OkStatus();
   v.thread.join();
   const env::EvalMetrics& m = v.metrics;
-  CROWDRL_RETURN_IF_ERROR(AppendToFile(
-      ValidationPath(options_.run_dir),
+  CROWDRL_RETURN_IF_ERROR(dir_.AppendValidation(
       Validator::CsvRow(v.counters.updates, v.counters.env_steps, m, v.seconds)));
   const ValidationScore score{m.success_rate, m.mean_return};
   const bool improved = !best_validation_.has_value() || BetterValidation(score, *best_validation_);
@@ -547,7 +419,7 @@ absl::Status Learner::WriteBest(policy::ActorCritic net, const TrainingCounters&
   // Weights only (what eval and render need); best.json after best.pt, both
   // atomic, so a reader sees a complete pair or the previous one.
   CROWDRL_RETURN_IF_ERROR(
-      SaveCheckpoint(BestPath(options_.run_dir), config_, counters, net, nullptr, nullptr));
+      SaveCheckpoint(dir_.best_weights(), config_, counters, net, nullptr, nullptr));
   best_update_ = counters.updates;
   JsonWriter json;
   json.BeginObject()
@@ -555,11 +427,11 @@ absl::Status Learner::WriteBest(policy::ActorCritic net, const TrainingCounters&
       .Key("env_steps").Int(counters.env_steps);
   score(json);
   json.EndObject();
-  return WriteFileAtomically(BestInfoPath(options_.run_dir), json.str() + "\n");
+  return dir_.WriteBestInfo(json.str() + "\n");
 }
 
 absl::Status Learner::WriteCheckpoint() {
-  const std::string dir = CheckpointDir(options_.run_dir);
+  const std::string dir = dir_.checkpoints();
   const std::string path = CheckpointPath(dir, counters_.updates);
   const ReturnScaler* scaler = ppo_.return_scaler();
   CROWDRL_RETURN_IF_ERROR(SaveCheckpoint(path, config_, counters_, ppo_.net(),
@@ -619,7 +491,7 @@ absl::Status Learner::Run() {
       status = Update();
       if (!status.ok()) break;
       ++updates_here;
-      if (last_checkpoint_ == CheckpointPath(CheckpointDir(options_.run_dir), counters_.updates)) {
+      if (last_checkpoint_ == CheckpointPath(dir_.checkpoints(), counters_.updates)) {
         checkpointed_at = counters_.updates;
       }
     }
@@ -709,7 +581,7 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
   json.EndObject().Key("streams_cut").BeginObject();
   for (const auto& [reason, count] : hub.streams_cut_by_reason) json.Key(reason).Int(count);
   json.EndObject().EndObject();
-  return WriteFileAtomically(options_.run_dir + "/summary.json", json.str() + "\n");
+  return WriteFileAtomically(dir_.summary(), json.str() + "\n");
 }
 
 }  // namespace crowdrl::learner

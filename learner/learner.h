@@ -41,12 +41,12 @@
 #include "learner/best_tracker.h"
 #include "learner/checkpoint.h"
 #include "learner/validation.h"
-#include "common/file_lock.h"
 #include "common/json_writer.h"
 #include "common/metrics.h"
 #include "learner/hub.h"
 #include "learner/learner_metrics.h"
 #include "learner/ppo.h"
+#include "learner/run_directory.h"
 #include "learner/server.h"
 
 namespace crowdrl::learner {
@@ -152,6 +152,7 @@ class Learner {
 
   v1::RunConfig config_;
   LearnerOptions options_;
+  RunDirectory dir_;  // options_.run_dir, locked by Prepare()
   PpoLearner ppo_;
   TrainingCounters counters_;
   // Highest version ever published and seed streams ever granted in this run
@@ -159,7 +160,6 @@ class Learner {
   std::atomic<int64_t> version_high_{0};
   std::atomic<uint64_t> leases_issued_{0};
   std::mutex state_mu_;  // one writer of learner_state.txt at a time
-  std::unique_ptr<FileLock> run_dir_lock_;  // <run_dir>/learner.lock
   std::unique_ptr<MetricsServer> metrics_server_;
   std::unique_ptr<LearnerMetrics> metrics_;
   std::unique_ptr<LearnerHub> hub_;

@@ -17,11 +17,6 @@ std::string Cell(double v) { return std::isfinite(v) ? absl::StrFormat("%.9g", v
 
 }  // namespace
 
-bool BetterValidation(const ValidationScore& a, const ValidationScore& b) {
-  if (a.success_rate != b.success_rate) return a.success_rate > b.success_rate;
-  return a.mean_return > b.mean_return;
-}
-
 Validator::Validator(const v1::RunConfig& config)
     : every_(config.checkpoint().validate_every_updates()),
       params_(ToEnvParams(config.env())),

@@ -15,17 +15,10 @@
 #include "crowdrl/v1/config.pb.h"
 #include "env/evaluate.h"
 #include "env/params.h"
+#include "learner/best_tracker.h"
 #include "policy/networks.h"
 
 namespace crowdrl::learner {
-
-// What best.pt is ranked by when validation is on.
-struct ValidationScore {
-  double success_rate = 0.0;
-  double mean_return = 0.0;
-};
-// Higher success rate first; equal rates go to the higher mean return.
-bool BetterValidation(const ValidationScore& a, const ValidationScore& b);
 
 class Validator {
  public:

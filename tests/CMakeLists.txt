@@ -48,7 +48,7 @@ crowdrl_test(hub_test unit
   SOURCES learner/hub_test.cc
   LIBS crowdrl_learner_service crowdrl_env crowdrl_common)
 crowdrl_test(learner_stats_test unit
-  SOURCES learner/return_scaler_test.cc
+  SOURCES learner/return_scaler_test.cc learner/run_directory_test.cc
   LIBS crowdrl_learner_service)
 crowdrl_test(server_test unit
   SOURCES learner/server_test.cc

@@ -57,7 +57,8 @@ std::vector<Rule> Rules() {
       {"actor", {}, with({"actor", "grpcpp", "grpc", "prometheus"}, policy)},
       // The torch-free service target (learner/CMakeLists.txt).
       {"learner",
-       {"chunk_validation", "hub", "learner_metrics", "best_tracker", "return_scaler", "server"},
+       {"chunk_validation", "hub", "learner_metrics", "best_tracker", "return_scaler",
+        "run_directory", "server"},
        service},
       {"learner", {}, with({"learner", "grpcpp", "grpc", "prometheus"}, policy)},
       {"experiments", {}, with({"experiments", "common", "env", "absl", "Eigen"}, proto)},
