@@ -139,14 +139,7 @@ ActorStats Actor::Impl::stats() const {
     absl::MutexLock lock(&stats_mu_);
     s = stats_;
   }
-  const OutboxCounts c = outbox_.counts();
-  s.chunks_sent = c.chunks_sent;
-  s.chunks_resent = c.chunks_resent;
-  s.chunks_accepted = c.chunks_accepted;
-  s.accepted_env_steps = c.accepted_env_steps;
-  s.chunks_duplicate = c.chunks_duplicate;
-  s.chunks_lost = c.chunks_lost;
-  s.lost_by_reason = c.lost_by_reason;
+  s.chunks = outbox_.counts();
   return s;
 }
 
@@ -413,32 +406,33 @@ absl::Status Actor::Impl::Run() {
   Log(options_.actor_id,
       absl::StrFormat("done: %d env steps, %d chunks sent (%d accepted, %d re-sent, %d lost), "
                       "%d reconnects, last version %d",
-                      s.env_steps, s.chunks_sent, s.chunks_accepted, s.chunks_resent,
-                      s.chunks_lost, s.reconnects, s.last_version));
+                      s.env_steps, s.chunks.chunks_sent, s.chunks.chunks_accepted,
+                      s.chunks.chunks_resent, s.chunks.chunks_lost, s.reconnects, s.last_version));
   return WriteSummary();
 }
 
 absl::Status Actor::Impl::WriteSummary() const {
   if (options_.summary_path.empty()) return absl::OkStatus();
   const ActorStats s = stats();
+  const OutboxCounts& c = s.chunks;
   JsonWriter json;
   json.BeginObject()
       .Field("actor_id", options_.actor_id)
       .Key("env_steps").Int(s.env_steps)
       .Key("episodes").Int(s.episodes)
-      .Key("chunks_sent").Int(s.chunks_sent)
-      .Key("chunks_resent").Int(s.chunks_resent)
-      .Key("chunks_accepted").Int(s.chunks_accepted)
-      .Key("accepted_env_steps").Int(s.accepted_env_steps)
-      .Key("chunks_duplicate").Int(s.chunks_duplicate)
-      .Key("chunks_lost").Int(s.chunks_lost)
+      .Key("chunks_sent").Int(c.chunks_sent)
+      .Key("chunks_resent").Int(c.chunks_resent)
+      .Key("chunks_accepted").Int(c.chunks_accepted)
+      .Key("accepted_env_steps").Int(c.accepted_env_steps)
+      .Key("chunks_duplicate").Int(c.chunks_duplicate)
+      .Key("chunks_lost").Int(c.chunks_lost)
       .Key("sessions").Int(s.sessions)
       .Key("reconnects").Int(s.reconnects)
       .Key("weight_updates").Int(s.weight_updates)
       .Key("last_version").Int(s.last_version)
       .Field("training_done", s.training_done)
       .Key("lost_by_reason").BeginObject();
-  for (const auto& [reason, count] : s.lost_by_reason) json.Key(reason).Int(count);
+  for (const auto& [reason, count] : c.lost_by_reason) json.Key(reason).Int(count);
   json.EndObject().EndObject();
   return WriteFileAtomically(options_.summary_path, json.str() + "\n");
 }

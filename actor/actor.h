@@ -16,12 +16,12 @@
 #define CROWDRL_ACTOR_ACTOR_H_
 
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <string>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "actor/chunk_outbox.h"
 #include "common/security_files.h"
 
 namespace crowdrl::actor {
@@ -42,13 +42,7 @@ struct ActorOptions {
 struct ActorStats {
   int64_t env_steps = 0;           // stepped by this process
   int64_t episodes = 0;            // finished
-  int64_t chunks_sent = 0;         // first sends
-  int64_t chunks_resent = 0;       // re-sends after a reconnect
-  int64_t chunks_accepted = 0;     // acknowledged as used for training
-  int64_t accepted_env_steps = 0;  // env steps of those
-  int64_t chunks_duplicate = 0;    // re-sent, but the learner had it already
-  int64_t chunks_lost = 0;         // refused, or undeliverable
-  std::map<std::string, int64_t> lost_by_reason;
+  OutboxCounts chunks;             // sent, re-sent, accepted, lost by reason
   int64_t sessions = 0;            // successful registrations
   int64_t reconnects = 0;          // sessions after the first
   int64_t weight_updates = 0;      // versions loaded
