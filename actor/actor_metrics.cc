@@ -1,6 +1,7 @@
 #include "actor/actor_metrics.h"
 
 #include "actor/chunk_outbox.h"
+#include "common/episode_kinds.h"
 #include "common/metrics.h"
 #include "common/protocol.h"
 
@@ -9,17 +10,6 @@ namespace {
 
 const std::vector<double> kStepBuckets = {0.0001, 0.0002, 0.0005, 0.001, 0.002,
                                           0.005,  0.01,   0.02,   0.05};
-
-const char* OutcomeLabel(v1::EpisodeOutcome::Kind kind) {
-  switch (kind) {
-    case v1::EpisodeOutcome::KIND_REACH_GOAL:
-      return "reach_goal";
-    case v1::EpisodeOutcome::KIND_COLLISION:
-      return "collision";
-    default:
-      return "timeout";
-  }
-}
 
 }  // namespace
 
@@ -48,15 +38,15 @@ ActorMetrics::ActorMetrics(prometheus::Registry& r)
                        .Name("crowdrl_actor_episodes_total")
                        .Help("Finished episodes, by outcome")
                        .Register(r);
-  for (const char* outcome : {"reach_goal", "collision", "timeout"}) {
-    episodes_[outcome] = &episodes.Add({{"outcome", outcome}});
+  for (v1::EpisodeOutcome::Kind kind : kEpisodeKinds) {
+    episodes_[kind] = &episodes.Add({{"outcome", EpisodeKindLabel(kind)}});
   }
   auto& terms = prometheus::BuildGauge()
                     .Name("crowdrl_actor_reward_by_term")
                     .Help("Running sum of each reward term over all env steps (reward units)")
                     .Register(r);
-  for (const char* term : {"goal", "collision", "timeout", "disc", "pred", "pot"}) {
-    reward_terms_[term] = &terms.Add({{"term", term}});
+  for (int i = 0; i < env::kNumRewardTerms; ++i) {
+    reward_terms_[i] = &terms.Add({{"term", env::kRewardTermNames[i]}});
   }
   absl::MutexLock lock(&lost_mu_);
   for (const char* reason : kChunkRefusalReasons) {
@@ -71,14 +61,12 @@ void ActorMetrics::RecordChunk(const v1::TrajectoryChunk& chunk, const ChunkRepo
   env_steps_.Increment(static_cast<double>(report.env_steps));
   for (double s : *report.env_step_seconds) env_step_duration_.Observe(s);
   for (double s : *report.inference_seconds) inference_duration_.Observe(s);
-  for (const v1::EpisodeOutcome& e : chunk.episodes()) episodes_[OutcomeLabel(e.kind())]->Increment();
-  const env::RewardTerms& t = report.term_sums;
-  reward_terms_["goal"]->Increment(t.goal);
-  reward_terms_["collision"]->Increment(t.collision);
-  reward_terms_["timeout"]->Increment(t.timeout);
-  reward_terms_["disc"]->Increment(t.disc);
-  reward_terms_["pred"]->Increment(t.pred);
-  reward_terms_["pot"]->Increment(t.pot);
+  for (const v1::EpisodeOutcome& e : chunk.episodes()) {
+    const auto it = episodes_.find(e.kind());
+    if (it != episodes_.end()) it->second->Increment();
+  }
+  const std::array<double, env::kNumRewardTerms> terms = report.term_sums.values();
+  for (int i = 0; i < env::kNumRewardTerms; ++i) reward_terms_[i]->Increment(terms[i]);
   if (report.env_steps > 0) risk_mean_.Set(report.risk_sum / static_cast<double>(report.env_steps));
   chunks_sent_.Increment();
 }

@@ -11,6 +11,7 @@
 #include <prometheus/histogram.h>
 #include <prometheus/registry.h>
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -56,8 +57,8 @@ class ActorMetrics {
   prometheus::Family<prometheus::Counter>& chunks_lost_family_;
   absl::Mutex lost_mu_;  // a learner may send a reason not seen before
   std::map<std::string, prometheus::Counter*> chunks_lost_ ABSL_GUARDED_BY(lost_mu_);
-  std::map<std::string, prometheus::Counter*> episodes_;  // by outcome label
-  std::map<std::string, prometheus::Gauge*> reward_terms_;
+  std::map<v1::EpisodeOutcome::Kind, prometheus::Counter*> episodes_;
+  std::array<prometheus::Gauge*, env::kNumRewardTerms> reward_terms_{};  // kRewardTermNames
 };
 
 }  // namespace crowdrl::actor

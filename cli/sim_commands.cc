@@ -1,4 +1,5 @@
 // crowdrl sim scenario | sim rollout | sim orca, and crowdrl config.
+#include <array>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -46,15 +47,10 @@ void WriteAgent(JsonWriter& json, const env::AgentState& a) {
 }
 
 void WriteTerms(JsonWriter& json, const env::RewardTerms& t) {
-  json.BeginObject()
-      .Field("total", t.total())
-      .Field("goal", t.goal)
-      .Field("collision", t.collision)
-      .Field("timeout", t.timeout)
-      .Field("disc", t.disc)
-      .Field("pred", t.pred)
-      .Field("pot", t.pot)
-      .EndObject();
+  json.BeginObject().Field("total", t.total());
+  const std::array<double, env::kNumRewardTerms> values = t.values();
+  for (int i = 0; i < env::kNumRewardTerms; ++i) json.Field(env::kRewardTermNames[i], values[i]);
+  json.EndObject();
 }
 
 }  // namespace

@@ -13,6 +13,7 @@ add_library(crowdrl_common
   files.cc
   json_writer.cc
   metrics.cc
+  protocol.cc
   security.cc
   signals.cc
   tensor_codec.cc

@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/files.h"
+#include "common/protocol.h"
 #include "common/status_macros.h"
 
 namespace crowdrl {
@@ -154,22 +155,23 @@ absl::Status CheckCall(const ServerSecurity& security, const grpc::ServerContext
   if (security.require_client_certificate) {
     const std::shared_ptr<const grpc::AuthContext> auth = context.auth_context();
     if (auth == nullptr || !auth->IsPeerAuthenticated()) {
-      return absl::UnauthenticatedError(
-          "no_client_certificate: this learner accepts only clients with a certificate "
-          "signed by its --tls_ca");
+      return Refusal(absl::StatusCode::kUnauthenticated, AuthFailure::kNoClientCertificate,
+                     "this learner accepts only clients with a certificate signed by its "
+                     "--tls_ca");
     }
   }
   if (security.token.empty()) return absl::OkStatus();
   const auto& metadata = context.client_metadata();
   const auto it = metadata.find(kAuthMetadataKey);
   if (it == metadata.end()) {
-    return absl::UnauthenticatedError(
-        "missing_token: this learner needs the shared token (--auth_token_file)");
+    return Refusal(absl::StatusCode::kUnauthenticated, AuthFailure::kMissingToken,
+                   "this learner needs the shared token (--auth_token_file)");
   }
   const absl::string_view value(it->second.data(), it->second.size());
   if (!absl::StartsWith(value, kBearer) ||
       !ConstantTimeEquals(value.substr(sizeof(kBearer) - 1), security.token)) {
-    return absl::UnauthenticatedError("bad_token: the shared token does not match");
+    return Refusal(absl::StatusCode::kUnauthenticated, AuthFailure::kBadToken,
+                   "the shared token does not match");
   }
   return absl::OkStatus();
 }

@@ -9,6 +9,7 @@
 #ifndef CROWDRL_ENV_REWARD_H_
 #define CROWDRL_ENV_REWARD_H_
 
+#include <array>
 #include <cstdint>
 
 #include "env/params.h"
@@ -25,6 +26,11 @@ inline bool IsTerminal(Outcome o) {
 }
 
 // Each term of one step's reward, reported separately. total() is the reward.
+// The terms by name, in one order everywhere: metrics labels, JSON, docs.
+inline constexpr int kNumRewardTerms = 6;
+inline constexpr const char* kRewardTermNames[kNumRewardTerms] = {"goal", "collision", "timeout",
+                                                                  "disc", "pred",      "pot"};
+
 struct RewardTerms {
   double goal = 0.0;       // ReachGoal bonus
   double collision = 0.0;  // collision penalty
@@ -33,6 +39,10 @@ struct RewardTerms {
   double pred = 0.0;       // predicted-intrusion penalty r_pred
   double pot = 0.0;        // potential (progress) term
   double total() const { return goal + collision + timeout + disc + pred + pot; }
+  // In the order of kRewardTermNames.
+  std::array<double, kNumRewardTerms> values() const {
+    return {goal, collision, timeout, disc, pred, pot};
+  }
   RewardTerms& operator+=(const RewardTerms& o) {
     goal += o.goal; collision += o.collision; timeout += o.timeout;
     disc += o.disc; pred += o.pred; pot += o.pot;

@@ -26,16 +26,16 @@ BatchAssembler::Decision BatchAssembler::Add(const v1::TrajectoryChunk& chunk,
   int64_t take = envs;
   if (sync_) {
     if (lag > 0) {
-      d.drop_reason = "stale_version";
+      d.drop_reason = ChunkRefusal::kStaleVersion;
       return d;
     }
     take = std::min(envs, wanted_ - envs_);
     if (take <= 0) {
-      d.drop_reason = "surplus";
+      d.drop_reason = ChunkRefusal::kSurplus;
       return d;
     }
   } else if (lag > max_policy_lag_) {
-    d.drop_reason = "stale_version";
+    d.drop_reason = ChunkRefusal::kStaleVersion;
     return d;
   }
   Part part;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/protocol.h"
 #include "crowdrl/v1/config.pb.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "policy/rollout.h"
@@ -41,7 +42,8 @@ class BatchAssembler {
   // What became of one chunk.
   struct Decision {
     bool used = false;
-    std::string drop_reason;  // when not used: "stale_version" or "surplus"
+    // When not used: kStaleVersion or kSurplus.
+    ChunkRefusal drop_reason = ChunkRefusal::kStaleVersion;
     int64_t envs_taken = 0;   // of its K envs (sync: fewer when it overfilled)
     // Sync: the other actors with a stream cannot fill the batch, so this one
     // should send another chunk with the same weights.

@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
+#include "common/protocol.h"
 
 namespace crowdrl::learner {
 
@@ -15,11 +17,6 @@ LearnerHub::LearnerHub(HubOptions options)
       version_(options_.initial_version),
       leases_issued_(options_.leases_issued) {}
 
-std::string LearnerHub::ReasonOf(const absl::Status& status) {
-  const absl::string_view m = status.message();
-  return std::string(m.substr(0, m.find(':')));
-}
-
 absl::Status LearnerHub::Reject(const absl::Status& status) {
   counters_.chunks_rejected += 1;
   counters_.rejected_by_reason[ReasonOf(status)] += 1;
@@ -27,7 +24,7 @@ absl::Status LearnerHub::Reject(const absl::Status& status) {
 }
 
 absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& request) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   absl::StatusOr<v1::Lease> lease = GrantLease(request);
   if (!lease.ok()) counters_.registers_refused += 1;
   return lease;
@@ -35,7 +32,8 @@ absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& reques
 
 absl::StatusOr<v1::Lease> LearnerHub::GrantLease(const v1::RegisterRequest& request) {
   if (done_) {
-    return absl::FailedPreconditionError("training_done: this run has finished");
+    return Refusal(absl::StatusCode::kFailedPrecondition, ChunkRefusal::kTrainingDone,
+                   "this run has finished");
   }
   if (request.actor_id().empty() || request.actor_id().size() > 256) {
     return absl::InvalidArgumentError("actor_id must have 1 to 256 characters");
@@ -111,7 +109,7 @@ absl::StatusOr<v1::Lease> LearnerHub::GrantLease(const v1::RegisterRequest& requ
 }
 
 uint64_t LearnerHub::StreamOpened(uint64_t lease_id) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   counters_.open_streams += 1;
   const uint64_t stream_id = ++next_stream_id_;
   const auto it = leases_.find(lease_id);
@@ -155,7 +153,7 @@ void LearnerHub::ReleaseLease(std::map<uint64_t, Lease>::iterator it) {
 }
 
 void LearnerHub::StreamClosed(uint64_t stream_id) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   counters_.open_streams -= 1;
   const auto held = lease_of_stream_.find(stream_id);
   if (held == lease_of_stream_.end()) return;
@@ -173,117 +171,124 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   // Tensor checks need the lease's K but not the lock; look the lease up first.
   Lease lease;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    absl::MutexLock lock(&mu_);
     counters_.chunks_received += 1;
     counters_.bytes_received += bytes;
     if (done_) {
-      return Reject(absl::FailedPreconditionError("training_done: this run has finished"));
+      return Reject(Refusal(absl::StatusCode::kFailedPrecondition, ChunkRefusal::kTrainingDone,
+                            "this run has finished"));
     }
     const auto it = leases_.find(chunk.lease_id());
     if (it == leases_.end()) {
-      return Reject(absl::InvalidArgumentError(
-          absl::StrCat("unknown_lease: lease ", chunk.lease_id(), " is not live")));
+      return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUnknownLease,
+                            absl::StrCat("lease ", chunk.lease_id(), " is not live")));
     }
     if (!Bind(it->first, it->second, stream_id)) {
-      return Reject(absl::InvalidArgumentError(
-          absl::StrCat("wrong_stream: lease ", chunk.lease_id(),
+      return Reject(Refusal(
+          absl::StatusCode::kInvalidArgument, ChunkRefusal::kWrongStream,
+          absl::StrCat("lease ", chunk.lease_id(),
                        " is held by another stream, or this stream holds another lease")));
     }
     lease = it->second;
   }
   const uint64_t lease_id = chunk.lease_id();
   if (chunk.actor_slot() != lease.slot) {
-    std::lock_guard<std::mutex> lock(mu_);
-    return Reject(absl::InvalidArgumentError(absl::StrCat(
-        "slot_mismatch: chunk says slot ", chunk.actor_slot(), ", the lease has ", lease.slot)));
+    absl::MutexLock lock(&mu_);
+    return Reject(Refusal(
+        absl::StatusCode::kInvalidArgument, ChunkRefusal::kSlotMismatch,
+        absl::StrCat("chunk says slot ", chunk.actor_slot(), ", the lease has ", lease.slot)));
   }
   const ChunkSpec spec{options_.config.ppo().num_steps(), lease.num_envs, options_.obs_dim,
                        options_.gru_hidden};
   if (bytes > MaxChunkBytes(spec)) {
-    std::lock_guard<std::mutex> lock(mu_);
-    return Reject(absl::ResourceExhaustedError(
-        absl::StrCat("too_large: ", bytes, " bytes; a chunk of this lease has at most ",
-                     MaxChunkBytes(spec))));
+    absl::MutexLock lock(&mu_);
+    return Reject(Refusal(absl::StatusCode::kResourceExhausted, ChunkRefusal::kTooLarge,
+                          absl::StrCat(bytes, " bytes; a chunk of this lease has at most ",
+                                       MaxChunkBytes(spec))));
   }
   const absl::Status tensors = ValidateChunkTensors(chunk, spec);
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   if (!tensors.ok()) {
-    return Reject(absl::InvalidArgumentError(absl::StrCat("invalid_tensor: ", tensors.message())));
+    return Reject(
+        Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kInvalidTensor, tensors.message()));
   }
   if (chunk.policy_version() > version_ || chunk.policy_version() < 0) {
-    return Reject(absl::InvalidArgumentError(
-        absl::StrCat("future_version: chunk of version ", chunk.policy_version(),
-                     ", the learner is at ", version_)));
+    return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kFutureVersion,
+                          absl::StrCat("chunk of version ", chunk.policy_version(),
+                                       ", the learner is at ", version_)));
   }
   auto last = last_sequence_.find(lease.actor_id);
   if (last != last_sequence_.end() && chunk.sequence() <= last->second) {
-    return Reject(absl::AlreadyExistsError(absl::StrCat(
-        "duplicate_sequence: sequence ", chunk.sequence(), " after ", last->second)));
+    return Reject(Refusal(absl::StatusCode::kAlreadyExists, ChunkRefusal::kDuplicateSequence,
+                          absl::StrCat("sequence ", chunk.sequence(), " after ", last->second)));
   }
   const int64_t max_jump = options_.config.distributed().credits() + kSequenceJumpMargin;
   if (chunk.sequence() < 0 ||
       (last != last_sequence_.end() && chunk.sequence() - last->second > max_jump)) {
-    return Reject(absl::InvalidArgumentError(absl::StrCat(
-        "sequence_jump: sequence ", chunk.sequence(), " after ",
-        last != last_sequence_.end() ? last->second : -1, " (at most ", max_jump, " ahead)")));
+    return Reject(Refusal(
+        absl::StatusCode::kInvalidArgument, ChunkRefusal::kSequenceJump,
+        absl::StrCat("sequence ", chunk.sequence(), " after ",
+                     last != last_sequence_.end() ? last->second : -1, " (at most ", max_jump,
+                     " ahead)")));
   }
   if (queue_.size() >= static_cast<size_t>(options_.config.distributed().queue_capacity())) {
-    return Reject(absl::ResourceExhaustedError(absl::StrCat(
-        "queue_full: ", queue_.size(), " chunks queued; the actor exceeded its credits")));
+    return Reject(Refusal(
+        absl::StatusCode::kResourceExhausted, ChunkRefusal::kQueueFull,
+        absl::StrCat(queue_.size(), " chunks queued; the actor exceeded its credits")));
   }
   last_sequence_[lease.actor_id] = chunk.sequence();
   const auto live = leases_.find(lease_id);  // released while the tensors were checked?
   if (live != leases_.end()) live->second.trained_on = true;
   queue_.push_back(QueuedChunk{std::move(chunk), std::move(sink), lease.actor_id, bytes});
-  queue_cv_.notify_one();
   return absl::OkStatus();
 }
 
 absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   counters_.chunks_received += 1;
   counters_.bytes_received += bytes;
-  return Reject(absl::InvalidArgumentError(
-      absl::StrCat("undecodable: ", bytes, " bytes that are not a TrajectoryChunk")));
+  return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUndecodable,
+                        absl::StrCat(bytes, " bytes that are not a TrajectoryChunk")));
 }
 
 void LearnerHub::CountUnauthenticated(const std::string& reason) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   counters_.unauthenticated_by_reason[reason] += 1;
 }
 
 void LearnerHub::CountStreamCut(const std::string& reason) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   counters_.streams_cut_by_reason[reason] += 1;
 }
 
 void LearnerHub::AddWatcher(WeightsWatcher* watcher) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   watchers_.insert(watcher);
   if (current_ != nullptr) watcher->Offer(current_);
   if (done_) watcher->OfferDone();
 }
 
 size_t LearnerHub::watcher_count() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   return watchers_.size();
 }
 
 void LearnerHub::RemoveWatcher(WeightsWatcher* watcher) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   watchers_.erase(watcher);
 }
 
 bool LearnerHub::Pop(QueuedChunk* out, std::chrono::milliseconds timeout) {
-  std::unique_lock<std::mutex> lock(mu_);
-  if (!queue_cv_.wait_for(lock, timeout, [this] { return !queue_.empty(); })) return false;
+  absl::MutexLock lock(&mu_);
+  const auto ready = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return !queue_.empty(); };
+  if (!mu_.AwaitWithTimeout(absl::Condition(&ready), absl::FromChrono(timeout))) return false;
   *out = std::move(queue_.front());
   queue_.pop_front();
   return true;
 }
 
 std::deque<QueuedChunk> LearnerHub::Drain() {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   std::deque<QueuedChunk> out;
   out.swap(queue_);
   return out;
@@ -293,20 +298,20 @@ void LearnerHub::Publish(int64_t version, std::string bytes) {
   auto weights = std::make_shared<PublishedWeights>();
   weights->version = version;
   weights->bytes = std::move(bytes);
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   version_ = version;
   current_ = std::move(weights);
   for (WeightsWatcher* w : watchers_) w->Offer(current_);
 }
 
 void LearnerHub::FinishTraining() {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   done_ = true;
   for (WeightsWatcher* w : watchers_) w->OfferDone();
 }
 
 int LearnerHub::ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_age) {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   const auto now = std::chrono::steady_clock::now();
   int expired = 0;
   for (auto it = leases_.begin(); it != leases_.end();) {
@@ -322,7 +327,7 @@ int LearnerHub::ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_a
 }
 
 std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   std::map<uint64_t, int> out;
   for (const auto& [id, lease] : leases_) {
     if (lease.stream != 0) out[id] = lease.num_envs;
@@ -331,17 +336,17 @@ std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {
 }
 
 int64_t LearnerHub::version() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   return version_;
 }
 
 size_t LearnerHub::queue_depth() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   return queue_.size();
 }
 
 HubCounters LearnerHub::counters() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  absl::MutexLock lock(&mu_);
   return counters_;
 }
 

@@ -224,7 +224,8 @@ void Learner::Ack(const QueuedChunk& q, bool accepted, int code, const std::stri
   q.sink->Send(ack);
 }
 
-void Learner::Drop(const QueuedChunk& q, const std::string& reason) {
+void Learner::Drop(const QueuedChunk& q, ChunkRefusal refusal) {
+  const std::string reason = ReasonName(refusal);
   dropped_[reason] += 1;
   Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition), reason, 0);
 }
@@ -246,7 +247,7 @@ absl::Status Learner::Update() {
   if (stats.skipped) {
     // Nothing of this batch is trained on, nor its episodes counted; the
     // unchanged weights go out under a new version so sync actors move on.
-    dropped_["non_finite_update"] += chunks;
+    dropped_[ReasonName(ChunkRefusal::kNonFiniteUpdate)] += chunks;
     std::fprintf(stderr,
                  "crowdrl learner: ERROR: update %lld skipped, its %d chunks discarded: %s; "
                  "weights unchanged (chunks_dropped_total{reason=\"non_finite_update\"})\n",
@@ -524,7 +525,8 @@ absl::Status Learner::Run() {
   const Clock::time_point drain_start = Clock::now();
   while (true) {
     for (const QueuedChunk& q : hub_->Drain()) {
-      Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition), "training_done", 0);
+      Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition),
+          ReasonName(ChunkRefusal::kTrainingDone), 0);
     }
     if (hub_->counters().open_streams == 0 || SecondsSince(drain_start) > options_.drain_s) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));

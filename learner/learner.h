@@ -126,7 +126,7 @@ class Learner {
   void Process(QueuedChunk queued);
   void Ack(const QueuedChunk& q, bool accepted, int code, const std::string& reason,
            int64_t env_steps, bool send_more = false);
-  void Drop(const QueuedChunk& q, const std::string& reason);
+  void Drop(const QueuedChunk& q, ChunkRefusal refusal);
   absl::Status Update();
   absl::Status WriteCheckpoint();
   // checkpoints/best.pt and best.json when the moving-average return improved

@@ -1,5 +1,6 @@
 #include "learner/learner_metrics.h"
 
+#include "common/episode_kinds.h"
 #include "common/protocol.h"
 
 namespace crowdrl::learner {
@@ -69,9 +70,9 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
   }
   auto& episodes = CounterFamily(r, "crowdrl_learner_episodes_total",
                                  "Finished training episodes, by outcome");
-  episodes_[v1::EpisodeOutcome::KIND_REACH_GOAL] = &episodes.Add({{"outcome", "reach_goal"}});
-  episodes_[v1::EpisodeOutcome::KIND_COLLISION] = &episodes.Add({{"outcome", "collision"}});
-  episodes_[v1::EpisodeOutcome::KIND_TIMEOUT] = &episodes.Add({{"outcome", "timeout"}});
+  for (v1::EpisodeOutcome::Kind kind : kEpisodeKinds) {
+    episodes_[kind] = &episodes.Add({{"outcome", EpisodeKindLabel(kind)}});
+  }
 }
 
 void LearnerMetrics::OnUpdate(const UpdateMetrics& m) {

@@ -100,7 +100,7 @@ class TrajectoryStream final : public RawBidiReactor {
       ack.set_sequence(sequence);
       ack.set_accepted(false);
       ack.set_code(static_cast<int>(status.code()));
-      ack.set_reason(LearnerHub::ReasonOf(status));
+      ack.set_reason(ReasonOf(status));
       ack.set_credits(hub_->options().config.distributed().credits());
       channel_->Send(ack);
     }
@@ -355,7 +355,7 @@ class LearnerServer::Service final
   absl::Status Check(const grpc::CallbackServerContext& context) {
     if (security_ == nullptr) return absl::OkStatus();
     absl::Status status = CheckCall(*security_, context);
-    if (!status.ok()) hub_->CountUnauthenticated(LearnerHub::ReasonOf(status));
+    if (!status.ok()) hub_->CountUnauthenticated(ReasonOf(status));
     return status;
   }
 

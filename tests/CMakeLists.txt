@@ -39,6 +39,7 @@ crowdrl_test(actor_test unit
   LIBS crowdrl_actor_session)
 crowdrl_test(common_test unit
   SOURCES common/config_test.cc common/csv_test.cc common/learner_proto_test.cc
+          common/protocol_test.cc
           common/metrics_server_test.cc
   LIBS crowdrl_common)
 crowdrl_test(configs_conformance_test unit
@@ -114,6 +115,25 @@ crowdrl_test(hostile_test integration
 add_dependencies(hostile_test crowdrl)
 
 add_subdirectory(fuzz)
+
+# Clang's thread-safety analysis over the files whose shared state is
+# annotated (absl::Mutex, ABSL_GUARDED_BY): a member touched without its lock
+# fails the build of this test's input. GCC ignores the annotations, so this
+# runs where clang++ is installed (not part of the install step: see
+# docs/development.md).
+find_program(CROWDRL_CLANGXX NAMES clang++ clang++-16 clang++-15 clang++-14)
+if(CROWDRL_CLANGXX)
+  foreach(src actor/actor_metrics.cc actor/chunk_outbox.cc actor/weights_mailbox.cc
+              learner/hub.cc)
+    add_test(NAME ThreadSafety.${src}
+             COMMAND ${CROWDRL_CLANGXX} -std=c++17 -fsyntax-only -Wthread-safety
+                     -Werror=thread-safety -I${PROJECT_SOURCE_DIR} -I${PROJECT_BINARY_DIR}/proto
+                     ${PROJECT_SOURCE_DIR}/${src})
+    set_tests_properties(ThreadSafety.${src} PROPERTIES LABELS unit TIMEOUT 120)
+  endforeach()
+else()
+  message(STATUS "clang++ not found: the ThreadSafety.* tests are not defined")
+endif()
 
 # The 10-minute soak with 4 actors (RSS / descriptor growth): slow suite.
 add_test(NAME Soak COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak.sh 600 4)

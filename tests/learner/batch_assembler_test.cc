@@ -47,7 +47,7 @@ TEST(BatchAssemblerTest, SyncDropsStaleAndSurplusAndCutsTheChunkThatOverfills) {
 
   const auto stale = a.Add(Chunk(o, first, 0, 2), 3);
   EXPECT_FALSE(stale.used);
-  EXPECT_EQ(stale.drop_reason, "stale_version");
+  EXPECT_EQ(stale.drop_reason, ChunkRefusal::kStaleVersion);
 
   const auto d1 = a.Add(Chunk(o, first, 1, 3), 3);
   EXPECT_TRUE(d1.used);
@@ -63,7 +63,7 @@ TEST(BatchAssemblerTest, SyncDropsStaleAndSurplusAndCutsTheChunkThatOverfills) {
 
   const auto surplus = a.Add(Chunk(o, first, 2, 3), 3);
   EXPECT_FALSE(surplus.used);
-  EXPECT_EQ(surplus.drop_reason, "surplus");
+  EXPECT_EQ(surplus.drop_reason, ChunkRefusal::kSurplus);
 
   BatchAssembler::Batch batch = a.Take();
   EXPECT_EQ(batch.chunks, 2);
@@ -105,7 +105,7 @@ TEST(BatchAssemblerTest, SyncOrdersTheBatchBySlotAndAsyncTakesLagsUpToTheLimit) 
   const v1::Lease lease = LeaseOf(0, 1, 2);
   const auto too_old = async.Add(Chunk(o, lease, 0, 1), 3);  // lag 2 > max_policy_lag 1
   EXPECT_FALSE(too_old.used);
-  EXPECT_EQ(too_old.drop_reason, "stale_version");
+  EXPECT_EQ(too_old.drop_reason, ChunkRefusal::kStaleVersion);
   EXPECT_TRUE(async.Add(Chunk(o, lease, 1, 2), 3).used);  // lag 1
   EXPECT_TRUE(async.Add(Chunk(o, lease, 2, 3), 3).used);
   EXPECT_TRUE(async.full());

@@ -11,8 +11,10 @@
 #include <thread>
 #include <vector>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "common/config.h"
+#include "common/protocol.h"
 #include "common/tensor_codec.h"
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
@@ -105,7 +107,7 @@ TEST(HubTest, ARegisterFloodCannotUseUpSeedStreamsOrLeases) {
     streams.push_back(hub.StreamOpened(lease->lease_id()));
   }
   EXPECT_EQ(refused.code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_EQ(LearnerHub::ReasonOf(refused), "too_many_leases");
+  EXPECT_TRUE(absl::StartsWith(refused.message(), "too_many_leases:")) << refused;
   EXPECT_EQ(hub.counters().live_leases, static_cast<int>(kMaxLiveLeases));
   EXPECT_EQ(hub.counters().registers_refused, 1);
   for (const uint64_t s : streams) hub.StreamClosed(s);
@@ -201,29 +203,29 @@ TEST(HubTest, LeasesAreBoundToOneStreamAndSequencesCannotJump) {
   const uint64_t stranger = hub.StreamOpened(victim->lease_id());
   const absl::Status hijack = hub.Submit(Chunk(o, *victim, 1, 3), 1, sink, stranger);
   EXPECT_EQ(hijack.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(LearnerHub::ReasonOf(hijack), "wrong_stream");
+  EXPECT_EQ(ReasonOf(hijack), "wrong_stream");
   hub.StreamClosed(stranger);
   EXPECT_EQ(hub.counters().live_leases, 2);
   EXPECT_EQ(hub.counters().bound_streams, 1);  // open streams: 1 of 2 was an actor's
   CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *victim, 1, 3), 1, sink, mine));
   // One stream holds one lease: the victim's stream cannot send for another.
-  EXPECT_EQ(LearnerHub::ReasonOf(hub.Submit(Chunk(o, *other, 0, 3), 1, sink, mine)),
+  EXPECT_EQ(ReasonOf(hub.Submit(Chunk(o, *other, 0, 3), 1, sink, mine)),
             "wrong_stream");
 
   // A sequence far ahead is refused and does not lock the next real chunk out.
   const absl::Status jump = hub.Submit(Chunk(o, *victim, int64_t{1} << 62, 3), 1, sink, mine);
-  EXPECT_EQ(LearnerHub::ReasonOf(jump), "sequence_jump");
+  EXPECT_EQ(ReasonOf(jump), "sequence_jump");
   CROWDRL_EXPECT_OK(hub.Submit(Chunk(o, *victim, 2 + kSequenceJumpMargin, 3), 1, sink, mine));
 
   const uint64_t others = hub.StreamOpened(other->lease_id());
-  EXPECT_EQ(LearnerHub::ReasonOf(hub.Submit(Chunk(o, *other, -5, 3), 1, sink, others)),
+  EXPECT_EQ(ReasonOf(hub.Submit(Chunk(o, *other, -5, 3), 1, sink, others)),
             "sequence_jump");
 
   // The holder's stream closing releases the lease.
   hub.StreamClosed(mine);
   EXPECT_EQ(hub.counters().live_leases, 1);
   EXPECT_EQ(hub.counters().bound_streams, 1);  // the other's
-  EXPECT_EQ(LearnerHub::ReasonOf(hub.Submit(Chunk(o, *victim, 900, 3), 1, sink, mine)),
+  EXPECT_EQ(ReasonOf(hub.Submit(Chunk(o, *victim, 900, 3), 1, sink, mine)),
             "unknown_lease");
 }
 
@@ -261,7 +263,7 @@ TEST(HubTest, SizeLimitsAreEnforcedAtRegistrationAndSubmission) {
   const uint64_t stream = hub.StreamOpened(lease->lease_id());
   const absl::Status big = hub.Submit(chunk, MaxChunkBytes(spec) + 1, sink, stream);
   EXPECT_EQ(big.code(), absl::StatusCode::kResourceExhausted);
-  EXPECT_EQ(LearnerHub::ReasonOf(big), "too_large");
+  EXPECT_EQ(ReasonOf(big), "too_large");
   CROWDRL_EXPECT_OK(hub.Submit(chunk, real, sink, stream));
   EXPECT_EQ(hub.counters().rejected_by_reason.at("too_large"), 1);
 
