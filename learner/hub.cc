@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
-#include "absl/time/time.h"
 #include "common/protocol.h"
 
 namespace crowdrl::learner {
@@ -24,7 +23,7 @@ absl::Status LearnerHub::Reject(const absl::Status& status) {
 }
 
 absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& request) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   absl::StatusOr<v1::Lease> lease = GrantLease(request);
   if (!lease.ok()) counters_.registers_refused += 1;
   return lease;
@@ -109,7 +108,7 @@ absl::StatusOr<v1::Lease> LearnerHub::GrantLease(const v1::RegisterRequest& requ
 }
 
 uint64_t LearnerHub::StreamOpened(uint64_t lease_id) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   counters_.open_streams += 1;
   const uint64_t stream_id = ++next_stream_id_;
   const auto it = leases_.find(lease_id);
@@ -153,7 +152,7 @@ void LearnerHub::ReleaseLease(std::map<uint64_t, Lease>::iterator it) {
 }
 
 void LearnerHub::StreamClosed(uint64_t stream_id) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   counters_.open_streams -= 1;
   const auto held = lease_of_stream_.find(stream_id);
   if (held == lease_of_stream_.end()) return;
@@ -171,7 +170,7 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   // Tensor checks need the lease's K but not the lock; look the lease up first.
   Lease lease;
   {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     counters_.chunks_received += 1;
     counters_.bytes_received += bytes;
     if (done_) {
@@ -193,7 +192,7 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   }
   const uint64_t lease_id = chunk.lease_id();
   if (chunk.actor_slot() != lease.slot) {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     return Reject(Refusal(
         absl::StatusCode::kInvalidArgument, ChunkRefusal::kSlotMismatch,
         absl::StrCat("chunk says slot ", chunk.actor_slot(), ", the lease has ", lease.slot)));
@@ -201,13 +200,13 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   const ChunkSpec spec{options_.config.ppo().num_steps(), lease.num_envs, options_.obs_dim,
                        options_.gru_hidden};
   if (bytes > MaxChunkBytes(spec)) {
-    absl::MutexLock lock(&mu_);
+    std::lock_guard<std::mutex> lock(mu_);
     return Reject(Refusal(absl::StatusCode::kResourceExhausted, ChunkRefusal::kTooLarge,
                           absl::StrCat(bytes, " bytes; a chunk of this lease has at most ",
                                        MaxChunkBytes(spec))));
   }
   const absl::Status tensors = ValidateChunkTensors(chunk, spec);
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   if (!tensors.ok()) {
     return Reject(
         Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kInvalidTensor, tensors.message()));
@@ -240,11 +239,12 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   const auto live = leases_.find(lease_id);  // released while the tensors were checked?
   if (live != leases_.end()) live->second.trained_on = true;
   queue_.push_back(QueuedChunk{std::move(chunk), std::move(sink), lease.actor_id, bytes});
+  queue_cv_.notify_one();
   return absl::OkStatus();
 }
 
 absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   counters_.chunks_received += 1;
   counters_.bytes_received += bytes;
   return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUndecodable,
@@ -252,43 +252,42 @@ absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
 }
 
 void LearnerHub::CountUnauthenticated(const std::string& reason) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   counters_.unauthenticated_by_reason[reason] += 1;
 }
 
 void LearnerHub::CountStreamCut(const std::string& reason) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   counters_.streams_cut_by_reason[reason] += 1;
 }
 
 void LearnerHub::AddWatcher(WeightsWatcher* watcher) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   watchers_.insert(watcher);
   if (current_ != nullptr) watcher->Offer(current_);
   if (done_) watcher->OfferDone();
 }
 
 size_t LearnerHub::watcher_count() const {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   return watchers_.size();
 }
 
 void LearnerHub::RemoveWatcher(WeightsWatcher* watcher) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   watchers_.erase(watcher);
 }
 
 bool LearnerHub::Pop(QueuedChunk* out, std::chrono::milliseconds timeout) {
-  absl::MutexLock lock(&mu_);
-  const auto ready = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return !queue_.empty(); };
-  if (!mu_.AwaitWithTimeout(absl::Condition(&ready), absl::FromChrono(timeout))) return false;
+  std::unique_lock<std::mutex> lock(mu_);
+  if (!queue_cv_.wait_for(lock, timeout, [this] { return !queue_.empty(); })) return false;
   *out = std::move(queue_.front());
   queue_.pop_front();
   return true;
 }
 
 std::deque<QueuedChunk> LearnerHub::Drain() {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   std::deque<QueuedChunk> out;
   out.swap(queue_);
   return out;
@@ -298,20 +297,20 @@ void LearnerHub::Publish(int64_t version, std::string bytes) {
   auto weights = std::make_shared<PublishedWeights>();
   weights->version = version;
   weights->bytes = std::move(bytes);
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   version_ = version;
   current_ = std::move(weights);
   for (WeightsWatcher* w : watchers_) w->Offer(current_);
 }
 
 void LearnerHub::FinishTraining() {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   done_ = true;
   for (WeightsWatcher* w : watchers_) w->OfferDone();
 }
 
 int LearnerHub::ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_age) {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   const auto now = std::chrono::steady_clock::now();
   int expired = 0;
   for (auto it = leases_.begin(); it != leases_.end();) {
@@ -327,7 +326,7 @@ int LearnerHub::ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_a
 }
 
 std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   std::map<uint64_t, int> out;
   for (const auto& [id, lease] : leases_) {
     if (lease.stream != 0) out[id] = lease.num_envs;
@@ -336,17 +335,17 @@ std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {
 }
 
 int64_t LearnerHub::version() const {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   return version_;
 }
 
 size_t LearnerHub::queue_depth() const {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   return queue_.size();
 }
 
 HubCounters LearnerHub::counters() const {
-  absl::MutexLock lock(&mu_);
+  std::lock_guard<std::mutex> lock(mu_);
   return counters_;
 }
 

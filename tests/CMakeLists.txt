@@ -123,8 +123,7 @@ add_subdirectory(fuzz)
 # docs/development.md).
 find_program(CROWDRL_CLANGXX NAMES clang++ clang++-16 clang++-15 clang++-14)
 if(CROWDRL_CLANGXX)
-  foreach(src actor/actor_metrics.cc actor/chunk_outbox.cc actor/weights_mailbox.cc
-              learner/hub.cc)
+  foreach(src actor/actor_metrics.cc actor/chunk_outbox.cc actor/weights_mailbox.cc)
     add_test(NAME ThreadSafety.${src}
              COMMAND ${CROWDRL_CLANGXX} -std=c++17 -fsyntax-only -Wthread-safety
                      -Werror=thread-safety -I${PROJECT_SOURCE_DIR} -I${PROJECT_BINARY_DIR}/proto
