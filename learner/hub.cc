@@ -17,8 +17,10 @@ LearnerHub::LearnerHub(HubOptions options)
       leases_issued_(options_.leases_issued) {}
 
 absl::Status LearnerHub::Reject(const absl::Status& status) {
+  const std::string reason = ReasonOf(status);
   counters_.chunks_rejected += 1;
-  counters_.rejected_by_reason[ReasonOf(status)] += 1;
+  counters_.rejected_by_reason[reason] += 1;
+  if (options_.metrics != nullptr) options_.metrics->OnChunksDropped(reason);
   return status;
 }
 
@@ -171,8 +173,7 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   Lease lease;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    counters_.chunks_received += 1;
-    counters_.bytes_received += bytes;
+    CountReceived(bytes);
     if (done_) {
       return Reject(Refusal(absl::StatusCode::kFailedPrecondition, ChunkRefusal::kTrainingDone,
                             "this run has finished"));
@@ -245,8 +246,7 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
 
 absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
   std::lock_guard<std::mutex> lock(mu_);
-  counters_.chunks_received += 1;
-  counters_.bytes_received += bytes;
+  CountReceived(bytes);
   return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUndecodable,
                         absl::StrCat(bytes, " bytes that are not a TrajectoryChunk")));
 }
@@ -254,6 +254,13 @@ absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
 void LearnerHub::CountUnauthenticated(const std::string& reason) {
   std::lock_guard<std::mutex> lock(mu_);
   counters_.unauthenticated_by_reason[reason] += 1;
+  if (options_.metrics != nullptr) options_.metrics->OnUnauthenticated(reason);
+}
+
+void LearnerHub::CountReceived(int64_t bytes) {
+  counters_.chunks_received += 1;
+  counters_.bytes_received += bytes;
+  if (options_.metrics != nullptr) options_.metrics->OnChunkReceived(bytes);
 }
 
 void LearnerHub::CountStreamCut(const std::string& reason) {

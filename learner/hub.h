@@ -25,6 +25,7 @@
 #include "crowdrl/v1/config.pb.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "learner/chunk_validation.h"
+#include "learner/learner_metrics.h"
 
 namespace crowdrl::learner {
 
@@ -111,6 +112,9 @@ struct HubOptions {
   // Called (under the hub's lock) with the new leases_issued count before a
   // lease is returned, so a restarted learner never reuses a seed stream.
   std::function<absl::Status(uint64_t)> persist_leases;
+  // Where the hub counts its events for Prometheus as they happen (chunks
+  // read, refused at the door, calls unauthenticated); null: no metrics.
+  LearnerMetrics* metrics = nullptr;
 };
 
 class LearnerHub {
@@ -185,6 +189,7 @@ class LearnerHub {
   };
   // Counts a Refusal() status by its reason; needs mu_.
   absl::Status Reject(const absl::Status& status);
+  void CountReceived(int64_t bytes);  // one chunk of `bytes` read; needs mu_
   absl::StatusOr<v1::Lease> GrantLease(const v1::RegisterRequest& request);  // needs mu_
   // Releases the oldest leases still waiting for a stream until at most
   // `keep` wait. Needs mu_.

@@ -44,11 +44,10 @@ Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::Ac
           config,
           [this](RolloutBatch* batch, uint64_t lease) { ppo_.ScaleRewards(batch, lease); },
           [this] { return hub_->StreamingLeaseEnvs(); }),
-      best_(config.checkpoint().best_window()),
-      validator_(config) {}
+      best_(config_, dir_) {}
 
 Learner::~Learner() {
-  if (validation_.thread.joinable()) validation_.thread.join();
+  best_.Abandon();
   if (server_ != nullptr) server_->Shutdown(0.0);
 }
 
@@ -77,7 +76,7 @@ absl::Status Learner::Prepare() {
         "): pass --resume to continue that run, or choose another --run_dir"));
   }
   CROWDRL_ASSIGN_OR_RETURN(const PersistedState state, dir_.ReadState());
-  const char* validation_header = validator_.enabled() ? Validator::CsvHeader() : nullptr;
+  const char* validation_header = best_.validation_header();
   int64_t version = 0;
   if (options_.resume && latest.has_value()) {
     CROWDRL_ASSIGN_OR_RETURN(const std::string restored_from, RestoreNewestUsable());
@@ -90,35 +89,7 @@ absl::Status Learner::Prepare() {
                  static_cast<long long>(counters_.env_steps),
                  static_cast<long long>(counters_.policy_version));
     version = counters_.policy_version;
-    // The best so far stays the bar to beat after a resume, when it was
-    // chosen the way this run chooses (a run that turns validation on or off
-    // at resume starts its best afresh).
-    absl::StatusOr<BestInfo> best = dir_.ReadBestInfo();
-    if (best.ok()) {
-      if (validator_.enabled() && best->validation.has_value()) {
-        best_validation_ = best->validation;
-        best_update_ = best->update;
-        std::fprintf(stderr,
-                     "crowdrl learner: best checkpoint so far: update %lld, validation success "
-                     "rate %.3f\n",
-                     static_cast<long long>(best_update_), best->validation->success_rate);
-      } else if (!validator_.enabled() && best->mean_return.has_value()) {
-        best_.RestoreBest(*best->mean_return);
-        best_update_ = best->update;
-        std::fprintf(stderr,
-                     "crowdrl learner: best checkpoint so far: update %lld, mean return %.3f\n",
-                     static_cast<long long>(best_update_), *best->mean_return);
-      } else {
-        std::fprintf(stderr,
-                     "crowdrl learner: the best checkpoint so far was chosen %s validation; "
-                     "this run selects %s it, so best.pt starts afresh\n",
-                     best->validation.has_value() ? "by" : "without",
-                     validator_.enabled() ? "by" : "without");
-      }
-    } else if (!absl::IsNotFound(best.status())) {
-      std::fprintf(stderr, "crowdrl learner: warning: %s; the best checkpoint starts afresh\n",
-                   std::string(best.status().message()).c_str());
-    }
+    best_.Restore();
   } else {
     if (options_.resume) {
       std::fprintf(stderr, "crowdrl learner: no checkpoint in %s; starting a new run\n",
@@ -157,6 +128,7 @@ absl::Status Learner::Prepare() {
     CROWDRL_ASSIGN_OR_RETURN(metrics_server_, MetricsServer::Start(options_.metrics_address));
     metrics_ = std::make_unique<LearnerMetrics>(metrics_server_->registry());
     metrics_->SetPolicyVersion(version);
+    hub.metrics = metrics_.get();
   }
   hub_ = std::make_unique<LearnerHub>(std::move(hub));
   CROWDRL_ASSIGN_OR_RETURN(server_, LearnerServer::Start(options_.listen, hub_.get(),
@@ -198,8 +170,14 @@ absl::StatusOr<std::string> Learner::RestoreNewestUsable() {
 
 void Learner::SyncMetrics() {
   if (metrics_ == nullptr) return;
-  metrics_->Sync(hub_->counters(), hub_->queue_depth(), dropped_, chunks_used_,
-                 SecondsSince(last_checkpoint_time_));
+  metrics_->SetGauges(hub_->queue_depth(), hub_->counters().bound_streams,
+                      SecondsSince(last_checkpoint_time_));
+}
+
+void Learner::CountDropped(ChunkRefusal refusal, int64_t chunks) {
+  const std::string reason = ReasonName(refusal);
+  dropped_[reason] += chunks;
+  if (metrics_ != nullptr) metrics_->OnChunksDropped(reason, chunks);
 }
 
 void Learner::Publish() {
@@ -225,15 +203,15 @@ void Learner::Ack(const QueuedChunk& q, bool accepted, int code, const std::stri
 }
 
 void Learner::Drop(const QueuedChunk& q, ChunkRefusal refusal) {
-  const std::string reason = ReasonName(refusal);
-  dropped_[reason] += 1;
-  Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition), reason, 0);
+  CountDropped(refusal, 1);
+  Ack(q, false, static_cast<int>(absl::StatusCode::kFailedPrecondition), ReasonName(refusal), 0);
 }
 
 void Learner::Process(QueuedChunk q) {
   const BatchAssembler::Decision d = assembler_.Add(q.chunk, counters_.policy_version);
   if (!d.used) return Drop(q, d.drop_reason);
   chunks_used_ += 1;
+  if (metrics_ != nullptr) metrics_->OnChunkUsed();
   Ack(q, true, 0, "", config_.ppo().num_steps() * d.envs_taken, d.send_more);
 }
 
@@ -247,7 +225,7 @@ absl::Status Learner::Update() {
   if (stats.skipped) {
     // Nothing of this batch is trained on, nor its episodes counted; the
     // unchanged weights go out under a new version so sync actors move on.
-    dropped_[ReasonName(ChunkRefusal::kNonFiniteUpdate)] += chunks;
+    CountDropped(ChunkRefusal::kNonFiniteUpdate, chunks);
     std::fprintf(stderr,
                  "crowdrl learner: ERROR: update %lld skipped, its %d chunks discarded: %s; "
                  "weights unchanged (chunks_dropped_total{reason=\"non_finite_update\"})\n",
@@ -262,18 +240,12 @@ absl::Status Learner::Update() {
   counters_.env_steps += batch.steps() * batch.envs();
   counters_.policy_version += 1;
   version_high_ = counters_.policy_version;
-  last_stats_ = stats;
   for (const v1::EpisodeOutcome& e : episodes) {
     recent_.push_back(e);
     if (recent_.size() > kRecentEpisodes) recent_.pop_front();
-    best_.Add(e.episode_return());
   }
   Publish();
-  if (validator_.enabled()) {
-    CROWDRL_RETURN_IF_ERROR(MaybeValidate());
-  } else {
-    CROWDRL_RETURN_IF_ERROR(MaybeWriteBest());
-  }
+  CROWDRL_RETURN_IF_ERROR(best_.AfterUpdate(ppo_.net(), counters_, episodes));
   CROWDRL_RETURN_IF_ERROR(WriteState());
   CROWDRL_RETURN_IF_ERROR(AppendCurve(stats, episodes, taken.mean_lag, chunks));
   const int every = config_.checkpoint().every_updates();
@@ -302,15 +274,7 @@ absl::Status Learner::Update() {
     UpdateMetrics m;
     m.policy_version = counters_.policy_version;
     m.env_steps = batch.steps() * batch.envs();
-    m.policy_loss = stats.policy_loss;
-    m.value_loss = stats.value_loss;
-    m.entropy = stats.entropy;
-    m.approx_kl = stats.approx_kl;
-    m.clip_fraction = stats.clip_fraction;
-    m.grad_norm = stats.grad_norm;
-    m.learning_rate = stats.lr;
-    m.explained_variance = stats.explained_variance;
-    m.update_seconds = stats.update_seconds;
+    m.stats = stats;
     m.lags = std::move(taken.lags);
     m.episodes = std::move(episodes);
     m.success_rate = p.recent_success;
@@ -334,15 +298,7 @@ absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::Episo
   row.wall_time_s = SecondsSince(start_);
   row.env_steps_per_s =
       (counters_.env_steps - start_env_steps_) / std::max(1e-9, row.wall_time_s);
-  row.policy_loss = s.policy_loss;
-  row.value_loss = s.value_loss;
-  row.entropy = s.entropy;
-  row.approx_kl = s.approx_kl;
-  row.clip_fraction = s.clip_fraction;
-  row.grad_norm = s.grad_norm;
-  row.explained_variance = s.explained_variance;
-  row.lr = s.lr;
-  row.update_seconds = s.update_seconds;
+  row.stats = s;
   row.chunks = chunks;
   row.mean_policy_lag = mean_lag;
   row.episodes = static_cast<int64_t>(eps.size());
@@ -352,83 +308,6 @@ absl::Status Learner::AppendCurve(const PpoStats& s, const std::vector<v1::Episo
   row.timeout_rate = outcomes.timeout / n;
   for (const auto& [reason, count] : dropped_) row.dropped_chunks += count;
   return dir_.AppendCurve(row);
-}
-
-absl::Status Learner::MaybeWriteBest() {
-  if (!best_.TakeImprovement()) return absl::OkStatus();
-  return WriteBest(ppo_.net(), counters_, [this](JsonWriter& json) {
-    json.Field("selected_by", std::string("training_return"))
-        .Field("mean_return", best_.best())
-        .Field("window", best_.window());
-  });
-}
-
-absl::Status Learner::MaybeValidate() {
-  CROWDRL_RETURN_IF_ERROR(FinishValidation(/*wait=*/false));
-  // Every N updates, and the final weights too.
-  if (!validator_.Due(counters_.updates) &&
-      counters_.env_steps < config_.ppo().total_env_steps()) {
-    return absl::OkStatus();
-  }
-  CROWDRL_RETURN_IF_ERROR(FinishValidation(/*wait=*/true));
-  RunningValidation& v = validation_;
-  if (!v.net) {
-    CROWDRL_ASSIGN_OR_RETURN(v.net, policy::MakeNetwork(config_));
-  }
-  CROWDRL_RETURN_IF_ERROR(policy::DeserializeWeights(policy::SerializeWeights(ppo_.net()), v.net));
-  v.counters = counters_;
-  v.done = false;
-  v.thread = std::thread([this] {
-    RunningValidation& r = validation_;
-    const Clock::time_point start = Clock::now();
-    r.metrics = validator_.Run(r.net);
-    r.seconds = SecondsSince(start);
-    r.done = true;
-  });
-  return absl::OkStatus();
-}
-
-absl::Status Learner::FinishValidation(bool wait) {
-  RunningValidation& v = validation_;
-  if (!v.thread.joinable() || (!wait && !v.done)) return absl::OkStatus();
-  v.thread.join();
-  const env::EvalMetrics& m = v.metrics;
-  CROWDRL_RETURN_IF_ERROR(dir_.AppendValidation(
-      Validator::CsvRow(v.counters.updates, v.counters.env_steps, m, v.seconds)));
-  const ValidationScore score{m.success_rate, m.mean_return};
-  const bool improved = !best_validation_.has_value() || BetterValidation(score, *best_validation_);
-  std::fprintf(stderr,
-               "crowdrl learner: validation at update %lld: SR %.3f, collision %.3f, timeout "
-               "%.3f over %d cases (%.1f s)%s\n",
-               static_cast<long long>(v.counters.updates), m.success_rate, m.collision_rate,
-               m.timeout_rate, m.episodes, v.seconds, improved ? "; the best so far" : "");
-  if (!improved) return absl::OkStatus();
-  best_validation_ = score;
-  return WriteBest(v.net, v.counters, [this, &m](JsonWriter& json) {
-    json.Field("selected_by", std::string("validation"))
-        .Field("validation_success_rate", m.success_rate)
-        .Field("validation_collision_rate", m.collision_rate)
-        .Field("validation_timeout_rate", m.timeout_rate)
-        .Field("validation_mean_return", m.mean_return)
-        .Field("validation_cases", validator_.cases())
-        .Key("validation_first_seed").Int(validator_.first_seed());
-  });
-}
-
-absl::Status Learner::WriteBest(policy::ActorCritic net, const TrainingCounters& counters,
-                               const std::function<void(JsonWriter&)>& score) {
-  // Weights only (what eval and render need); best.json after best.pt, both
-  // atomic, so a reader sees a complete pair or the previous one.
-  CROWDRL_RETURN_IF_ERROR(
-      SaveCheckpoint(dir_.best_weights(), config_, counters, net, nullptr, nullptr));
-  best_update_ = counters.updates;
-  JsonWriter json;
-  json.BeginObject()
-      .Key("update").Int(counters.updates)
-      .Key("env_steps").Int(counters.env_steps);
-  score(json);
-  json.EndObject();
-  return dir_.WriteBestInfo(json.str() + "\n");
 }
 
 absl::Status Learner::WriteCheckpoint() {
@@ -515,7 +394,7 @@ absl::Status Learner::Run() {
                  "directory and restart with --resume\n",
                  std::string(status.message()).c_str(),
                  last_checkpoint_.empty() ? "none" : last_checkpoint_.c_str());
-    if (validation_.thread.joinable()) validation_.thread.join();  // its result is lost
+    best_.Abandon();  // a validation still running: its result is lost
     server_->Shutdown(0.0);
     WriteSummary(status).IgnoreError();
     return status;
@@ -534,7 +413,7 @@ absl::Status Learner::Run() {
   SyncMetrics();
   server_->Shutdown(1.0);
   // The final weights' validation ran while the actors were told and left.
-  status = FinishValidation(/*wait=*/true);
+  status = best_.Finish();
   const absl::Status summary = WriteSummary(status);
   return status.ok() ? summary : status;
 }
@@ -567,14 +446,9 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
       .Key("leases_evicted").Int(hub.leases_evicted)
       .Key("registers_refused").Int(hub.registers_refused)
       .Key("seed_streams_reused").Int(hub.seed_streams_reused)
-      .Field("last_checkpoint", last_checkpoint_)
-      .Key("best_checkpoint_update").Int(best_update_)
-      .Field("best_selected_by", validator_.enabled() ? "validation" : "training_return")
-      .Field("best_mean_return",
-             best_update_ >= 0 && !validator_.enabled() ? best_.best() : std::nan(""))
-      .Field("best_validation_success_rate",
-             best_validation_.has_value() ? best_validation_->success_rate : std::nan(""))
-      .Key("dropped").BeginObject();
+      .Field("last_checkpoint", last_checkpoint_);
+  best_.AddSummaryFields(json);
+  json.Key("dropped").BeginObject();
   for (const auto& [reason, count] : dropped_) json.Key(reason).Int(count);
   json.EndObject().Key("rejected").BeginObject();
   for (const auto& [reason, count] : hub.rejected_by_reason) json.Key(reason).Int(count);

@@ -28,21 +28,18 @@
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <set>
 #include <string>
-#include <vector>
 
 #include <torch/torch.h>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "common/metrics.h"
+#include "common/protocol.h"
 #include "crowdrl/v1/config.pb.h"
 #include "learner/batch_assembler.h"
-#include "learner/best_tracker.h"
+#include "learner/best_checkpoint.h"
 #include "learner/checkpoint.h"
-#include "learner/validation.h"
-#include "common/json_writer.h"
-#include "common/metrics.h"
 #include "learner/hub.h"
 #include "learner/learner_metrics.h"
 #include "learner/ppo.h"
@@ -128,21 +125,9 @@ class Learner {
            int64_t env_steps, bool send_more = false);
   void Drop(const QueuedChunk& q, ChunkRefusal refusal);
   absl::Status Update();
+  // Counts chunks the loop drops (summary.json and Prometheus).
+  void CountDropped(ChunkRefusal refusal, int64_t chunks);
   absl::Status WriteCheckpoint();
-  // checkpoints/best.pt and best.json when the moving-average return improved
-  // (validation off).
-  absl::Status MaybeWriteBest();
-  // When due, starts validating a copy of the current weights on a thread of
-  // its own, so that training and the actors go on meanwhile; a validation
-  // still running is finished first.
-  absl::Status MaybeValidate();
-  // Records the running validation once it is done (wait: waits for it):
-  // validation.csv, and best.pt when it scores best.
-  absl::Status FinishValidation(bool wait);
-  // best.pt (`net` at `counters`), then best.json with `score` (fields of
-  // the selection), atomically.
-  absl::Status WriteBest(policy::ActorCritic net, const TrainingCounters& counters,
-                         const std::function<void(JsonWriter&)>& score);
   absl::Status WriteState();
   absl::Status AppendCurve(const PpoStats& stats, const std::vector<v1::EpisodeOutcome>& episodes,
                            double mean_lag, int chunks);
@@ -172,24 +157,9 @@ class Learner {
   BatchAssembler assembler_;  // the batch being assembled (calls ppo_ and hub_)
 
   std::deque<v1::EpisodeOutcome> recent_;  // last 100 episodes
-  BestTracker best_;                        // checkpoint.best_window
-  int64_t best_update_ = -1;                // update of checkpoints/best.pt
-  Validator validator_;                     // checkpoint.validate_every_updates
-  std::optional<ValidationScore> best_validation_;  // of best.pt, validation on
-  // The validation running beside training (learner thread only; the thread
-  // itself touches only `net` and `metrics` until `done`).
-  struct RunningValidation {
-    std::thread thread;
-    policy::ActorCritic net{nullptr};  // the weights of `counters`, reused
-    TrainingCounters counters;
-    std::atomic<bool> done{false};
-    env::EvalMetrics metrics;
-    double seconds = 0.0;
-  };
-  RunningValidation validation_;
+  BestCheckpoint best_;                     // checkpoints/best.pt
   int64_t chunks_used_ = 0;
   std::map<std::string, int64_t> dropped_;
-  PpoStats last_stats_;
   mutable std::mutex progress_mu_;  // guards the copy progress() reads
   LearnerProgress progress_;
 };

@@ -42,10 +42,6 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
                                  "Serialized bytes of the chunks read")),
       chunks_used_(AddCounter(r, "crowdrl_learner_chunks_used_total",
                               "Chunks accepted into a training batch")),
-      dropped_family_(CounterFamily(r, "crowdrl_learner_chunks_dropped_total",
-                                    "Chunks refused or dropped, by reason")),
-      unauthenticated_family_(CounterFamily(r, "crowdrl_learner_unauthenticated_total",
-                                            "Calls refused for their credentials, by reason")),
       connected_actors_(AddGauge(r, "crowdrl_learner_connected_actors",
                                  "Open trajectory streams")),
       policy_lag_(AddHistogram(r, "crowdrl_learner_policy_lag",
@@ -62,12 +58,12 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
                              "Timeout rate of the last 100 training episodes")),
       checkpoint_age_(AddGauge(r, "crowdrl_learner_checkpoint_age_seconds",
                                "Seconds since the last checkpoint (or since start)")) {
-  for (const char* reason : kChunkRefusalReasons) {
-    dropped_[reason] = &dropped_family_.Add({{"reason", reason}});
-  }
-  for (const char* reason : kAuthFailureReasons) {
-    unauthenticated_[reason] = &unauthenticated_family_.Add({{"reason", reason}});
-  }
+  dropped_.family = &CounterFamily(r, "crowdrl_learner_chunks_dropped_total",
+                                   "Chunks refused or dropped, by reason");
+  for (const char* reason : kChunkRefusalReasons) Series(dropped_, reason);
+  unauthenticated_.family = &CounterFamily(r, "crowdrl_learner_unauthenticated_total",
+                                           "Calls refused for their credentials, by reason");
+  for (const char* reason : kAuthFailureReasons) Series(unauthenticated_, reason);
   auto& episodes = CounterFamily(r, "crowdrl_learner_episodes_total",
                                  "Finished training episodes, by outcome");
   for (v1::EpisodeOutcome::Kind kind : kEpisodeKinds) {
@@ -79,15 +75,15 @@ void LearnerMetrics::OnUpdate(const UpdateMetrics& m) {
   updates_.Increment();
   env_steps_.Increment(static_cast<double>(m.env_steps));
   policy_version_.Set(static_cast<double>(m.policy_version));
-  policy_loss_.Set(m.policy_loss);
-  value_loss_.Set(m.value_loss);
-  entropy_.Set(m.entropy);
-  approx_kl_.Set(m.approx_kl);
-  clip_fraction_.Set(m.clip_fraction);
-  grad_norm_.Set(m.grad_norm);
-  learning_rate_.Set(m.learning_rate);
-  explained_variance_.Set(m.explained_variance);
-  update_duration_.Observe(m.update_seconds);
+  policy_loss_.Set(m.stats.policy_loss);
+  value_loss_.Set(m.stats.value_loss);
+  entropy_.Set(m.stats.entropy);
+  approx_kl_.Set(m.stats.approx_kl);
+  clip_fraction_.Set(m.stats.clip_fraction);
+  grad_norm_.Set(m.stats.grad_norm);
+  learning_rate_.Set(m.stats.lr);
+  explained_variance_.Set(m.stats.explained_variance);
+  update_duration_.Observe(m.stats.update_seconds);
   for (int64_t lag : m.lags) policy_lag_.Observe(static_cast<double>(lag));
   for (const v1::EpisodeOutcome& e : m.episodes) {
     const auto it = episodes_.find(e.kind());
@@ -99,36 +95,33 @@ void LearnerMetrics::OnUpdate(const UpdateMetrics& m) {
   timeout_rate_.Set(m.timeout_rate);
 }
 
-void LearnerMetrics::Sync(const HubCounters& hub, size_t queue_depth,
-                          const std::map<std::string, int64_t>& loop_dropped,
-                          int64_t chunks_used, double checkpoint_age_s) {
-  auto add = [](prometheus::Counter& c, int64_t now, int64_t* seen) {
-    if (now > *seen) c.Increment(static_cast<double>(now - *seen));
-    *seen = now;
-  };
-  add(chunks_received_, hub.chunks_received, &seen_received_);
-  add(bytes_received_, hub.bytes_received, &seen_bytes_);
-  add(chunks_used_, chunks_used, &seen_used_);
-  std::map<std::string, int64_t> dropped = hub.rejected_by_reason;
-  for (const auto& [reason, count] : loop_dropped) dropped[reason] += count;
-  for (const auto& [reason, count] : dropped) {
-    auto it = dropped_.find(reason);
-    if (it == dropped_.end()) {
-      it = dropped_.emplace(reason, &dropped_family_.Add({{"reason", reason}})).first;
-    }
-    add(*it->second, count, &seen_dropped_[reason]);
-  }
-  for (const auto& [reason, count] : hub.unauthenticated_by_reason) {
-    auto it = unauthenticated_.find(reason);
-    if (it == unauthenticated_.end()) {
-      it = unauthenticated_.emplace(reason, &unauthenticated_family_.Add({{"reason", reason}}))
-               .first;
-    }
-    add(*it->second, count, &seen_unauthenticated_[reason]);
-  }
+void LearnerMetrics::SetGauges(size_t queue_depth, int connected_actors,
+                               double checkpoint_age_s) {
   queue_depth_.Set(static_cast<double>(queue_depth));
-  connected_actors_.Set(hub.bound_streams);
+  connected_actors_.Set(connected_actors);
   checkpoint_age_.Set(checkpoint_age_s);
+}
+
+void LearnerMetrics::OnChunkReceived(int64_t bytes) {
+  chunks_received_.Increment();
+  bytes_received_.Increment(static_cast<double>(bytes));
+}
+
+void LearnerMetrics::OnChunksDropped(const std::string& reason, int64_t count) {
+  Series(dropped_, reason).Increment(static_cast<double>(count));
+}
+
+void LearnerMetrics::OnUnauthenticated(const std::string& reason) {
+  Series(unauthenticated_, reason).Increment();
+}
+
+prometheus::Counter& LearnerMetrics::Series(ByReason& by, const std::string& reason) {
+  std::lock_guard<std::mutex> lock(series_mu_);
+  auto it = by.series.find(reason);
+  if (it == by.series.end()) {
+    it = by.series.emplace(reason, &by.family->Add({{"reason", reason}})).first;
+  }
+  return *it->second;
 }
 
 }  // namespace crowdrl::learner

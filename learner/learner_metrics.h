@@ -1,25 +1,28 @@
-// The learner's Prometheus metrics (README "Monitoring" lists them). Updated
-// by the learner loop after each update and about every 100 ms from the
-// hub's counters; never by the gRPC handlers.
+// The learner's Prometheus metrics (README "Monitoring" lists them). The
+// counters are incremented where their event happens: by the hub (chunks
+// read, refused at the door, calls unauthenticated; from gRPC threads, which
+// is why those methods are thread-safe) and by the learner loop (chunks used
+// or dropped, updates); the gauges are set by the loop after each update and
+// about every 100 ms while it waits.
 #ifndef CROWDRL_LEARNER_LEARNER_METRICS_H_
 #define CROWDRL_LEARNER_LEARNER_METRICS_H_
 
 #include <cstdint>
 #include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
 #include "common/metrics.h"
 #include "crowdrl/v1/learner.pb.h"
-#include "learner/hub.h"
+#include "learner/update_stats.h"
 
 namespace crowdrl::learner {
 
 struct UpdateMetrics {
   int64_t policy_version = 0;
   int64_t env_steps = 0;  // added by this update
-  double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
-  double grad_norm = 0, learning_rate = 0, explained_variance = 0, update_seconds = 0;
+  UpdateStats stats;
   std::vector<int64_t> lags;  // policy lag of each chunk used
   std::vector<v1::EpisodeOutcome> episodes;
   // Over the last 100 finished episodes.
@@ -30,13 +33,17 @@ class LearnerMetrics {
  public:
   explicit LearnerMetrics(prometheus::Registry& registry);
 
+  // The learner loop's events.
   void OnUpdate(const UpdateMetrics& m);
-  // Copies the hub's and the loop's counters (monotonic: only increases are
-  // added) and the gauges.
-  void Sync(const HubCounters& hub, size_t queue_depth,
-            const std::map<std::string, int64_t>& loop_dropped, int64_t chunks_used,
-            double checkpoint_age_s);
+  void OnChunkUsed() { chunks_used_.Increment(); }
+  void SetGauges(size_t queue_depth, int connected_actors, double checkpoint_age_s);
   void SetPolicyVersion(int64_t version) { policy_version_.Set(static_cast<double>(version)); }
+
+  // Events of any thread (the hub's gRPC handlers and the loop).
+  void OnChunkReceived(int64_t bytes);
+  // chunks_dropped_total{reason}: refused at the door or dropped by the loop.
+  void OnChunksDropped(const std::string& reason, int64_t count = 1);
+  void OnUnauthenticated(const std::string& reason);
 
  private:
   prometheus::Counter& updates_;
@@ -47,19 +54,22 @@ class LearnerMetrics {
   prometheus::Histogram& update_duration_;
   prometheus::Gauge& queue_depth_;
   prometheus::Counter &chunks_received_, &bytes_received_, &chunks_used_;
-  prometheus::Family<prometheus::Counter>& dropped_family_;
-  std::map<std::string, prometheus::Counter*> dropped_;
-  prometheus::Family<prometheus::Counter>& unauthenticated_family_;
-  std::map<std::string, prometheus::Counter*> unauthenticated_;
+  // One series per reason, made up front for every reason the code knows
+  // (a dashboard sees zeros rather than missing series); a reason added
+  // later without a list entry gets its series on first use.
+  struct ByReason {
+    prometheus::Family<prometheus::Counter>* family = nullptr;
+    std::map<std::string, prometheus::Counter*> series;
+  };
+  prometheus::Counter& Series(ByReason& by, const std::string& reason);
+  std::mutex series_mu_;  // guards the two maps (lookups come from several threads)
+  ByReason dropped_, unauthenticated_;
   prometheus::Gauge& connected_actors_;
   prometheus::Histogram& policy_lag_;
   std::map<int, prometheus::Counter*> episodes_;  // by EpisodeOutcome::Kind
   prometheus::Histogram& episode_return_;
   prometheus::Gauge &success_rate_, &collision_rate_, &timeout_rate_;
   prometheus::Gauge& checkpoint_age_;
-  // Last values copied from the monotonic sources.
-  int64_t seen_received_ = 0, seen_bytes_ = 0, seen_used_ = 0;
-  std::map<std::string, int64_t> seen_dropped_, seen_unauthenticated_;
 };
 
 }  // namespace crowdrl::learner

@@ -18,6 +18,7 @@
 
 #include "crowdrl/v1/config.pb.h"
 #include "learner/return_scaler.h"
+#include "learner/update_stats.h"
 #include "policy/networks.h"
 #include "policy/rollout.h"
 
@@ -53,17 +54,8 @@ LossTerms ComputePpoLoss(const torch::Tensor& log_probs, const torch::Tensor& ol
                          const torch::Tensor& old_values, const torch::Tensor& returns,
                          const torch::Tensor& entropy, const v1::PpoConfig& config);
 
-struct PpoStats {
-  double policy_loss = 0.0;
-  double value_loss = 0.0;
-  double entropy = 0.0;
-  double approx_kl = 0.0;
-  double clip_fraction = 0.0;
-  double grad_norm = 0.0;       // before clipping, mean over minibatches
-  double explained_variance = 0.0;
-  double lr = 0.0;
+struct PpoStats : UpdateStats {
   double samples_per_second = 0.0;  // T * E / update wall time
-  double update_seconds = 0.0;
   // A minibatch's loss or gradient norm was not finite: the update was undone
   // (weights and Adam's moments as before it) and `skip_reason` says where.
   bool skipped = false;

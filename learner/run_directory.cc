@@ -57,11 +57,12 @@ const char* RunDirectory::CurvesHeader() {
 
 std::string RunDirectory::CurveLine(const CurveRow& r) {
   const bool any = r.episodes > 0;
+  const UpdateStats& s = r.stats;
   return absl::StrCat(
       r.update, ",", r.policy_version, ",", r.env_steps, ",", Num(r.wall_time_s), ",",
-      Num(r.env_steps_per_s), ",", Num(r.policy_loss), ",", Num(r.value_loss), ",",
-      Num(r.entropy), ",", Num(r.approx_kl), ",", Num(r.clip_fraction), ",", Num(r.grad_norm),
-      ",", Num(r.explained_variance), ",", Num(r.lr), ",", Num(r.update_seconds), ",", r.chunks,
+      Num(r.env_steps_per_s), ",", Num(s.policy_loss), ",", Num(s.value_loss), ",",
+      Num(s.entropy), ",", Num(s.approx_kl), ",", Num(s.clip_fraction), ",", Num(s.grad_norm),
+      ",", Num(s.explained_variance), ",", Num(s.lr), ",", Num(s.update_seconds), ",", r.chunks,
       ",", Num(r.mean_policy_lag), ",", r.episodes, ",", Opt(any, r.mean_return), ",",
       Opt(any, r.success_rate), ",", Opt(any, r.collision_rate), ",", Opt(any, r.timeout_rate),
       ",", r.dropped_chunks, "\n");

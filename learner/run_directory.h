@@ -23,6 +23,7 @@
 #include "absl/status/statusor.h"
 #include "common/file_lock.h"
 #include "learner/best_tracker.h"
+#include "learner/update_stats.h"
 
 namespace crowdrl::learner {
 
@@ -44,8 +45,7 @@ struct BestInfo {
 struct CurveRow {
   int64_t update = 0, policy_version = 0, env_steps = 0;
   double wall_time_s = 0, env_steps_per_s = 0;
-  double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0,
-         grad_norm = 0, explained_variance = 0, lr = 0, update_seconds = 0;
+  UpdateStats stats;
   int chunks = 0;
   double mean_policy_lag = 0;
   int64_t episodes = 0;

@@ -24,10 +24,10 @@ TEST(RunDirectoryTest, ACurveLineHasEveryColumnOfTheHeader) {
   row.policy_version = 4;
   row.env_steps = 1440;
   row.wall_time_s = 2.5;
-  row.policy_loss = std::numeric_limits<double>::quiet_NaN();
-  row.value_loss = std::numeric_limits<double>::infinity();
-  row.entropy = -std::numeric_limits<double>::infinity();
-  row.lr = 1e-4;
+  row.stats.policy_loss = std::numeric_limits<double>::quiet_NaN();
+  row.stats.value_loss = std::numeric_limits<double>::infinity();
+  row.stats.entropy = -std::numeric_limits<double>::infinity();
+  row.stats.lr = 1e-4;
   row.chunks = 2;
   row.episodes = 4;
   row.mean_return = 1.5;
