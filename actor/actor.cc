@@ -12,7 +12,6 @@
 #include "absl/base/thread_annotations.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "absl/synchronization/mutex.h"
 #include "actor/actor_metrics.h"
 #include "actor/chunk_outbox.h"
 #include "actor/learner_client.h"
@@ -21,6 +20,7 @@
 #include "common/files.h"
 #include "common/json_writer.h"
 #include "common/metrics.h"
+#include "common/mutex.h"
 #include "common/security.h"
 #include "common/signals.h"
 #include "common/status_macros.h"
@@ -129,14 +129,14 @@ class Actor::Impl {
   std::unique_ptr<ActorMetrics> metrics_;  // null without a metrics address
 
   // The counters that are not the outbox's.
-  mutable absl::Mutex stats_mu_;
+  mutable Mutex stats_mu_;
   ActorStats stats_ ABSL_GUARDED_BY(stats_mu_);
 };
 
 ActorStats Actor::Impl::stats() const {
   ActorStats s;
   {
-    absl::MutexLock lock(&stats_mu_);
+    MutexLock lock(&stats_mu_);
     s = stats_;
   }
   s.chunks = outbox_.counts();
@@ -177,7 +177,7 @@ absl::Status Actor::Impl::SetUpLease(const v1::Lease& lease) {
 
 Resend Actor::Impl::StartSession() {
   {
-    absl::MutexLock lock(&stats_mu_);
+    MutexLock lock(&stats_mu_);
     stats_.sessions += 1;
     if (stats_.sessions > 1) {
       stats_.reconnects += 1;
@@ -226,7 +226,7 @@ absl::Status Actor::Impl::LoadNewWeights() {
   }
   net_version_ = version;
   if (metrics_ != nullptr) metrics_->SetPolicyVersion(version);
-  absl::MutexLock lock(&stats_mu_);
+  MutexLock lock(&stats_mu_);
   stats_.weight_updates += 1;
   stats_.last_version = version;
   return absl::OkStatus();
@@ -247,7 +247,7 @@ v1::TrajectoryChunk Actor::Impl::CollectChunk() {
                                              info.risk_sum});
   }
   {
-    absl::MutexLock lock(&stats_mu_);
+    MutexLock lock(&stats_mu_);
     stats_.env_steps += env_steps;
     stats_.episodes += static_cast<int64_t>(info.finished.size());
   }
@@ -315,7 +315,7 @@ SessionResult Actor::Impl::RunSession() {
   v1::RegisterRequest request;
   request.set_actor_id(options_.actor_id);
   {
-    absl::MutexLock lock(&stats_mu_);
+    MutexLock lock(&stats_mu_);
     request.set_incarnation(stats_.sessions);
   }
   request.set_num_envs(options_.num_envs);
@@ -373,7 +373,7 @@ absl::Status Actor::Impl::Run() {
   while (true) {
     const SessionResult session = RunSession();
     if (session.end == SessionEnd::kTrainingDone) {
-      absl::MutexLock lock(&stats_mu_);
+      MutexLock lock(&stats_mu_);
       stats_.training_done = true;
       Log(options_.actor_id, session.why);
       break;

@@ -48,7 +48,7 @@ ActorMetrics::ActorMetrics(prometheus::Registry& r)
   for (int i = 0; i < env::kNumRewardTerms; ++i) {
     reward_terms_[i] = &terms.Add({{"term", env::kRewardTermNames[i]}});
   }
-  absl::MutexLock lock(&lost_mu_);
+  MutexLock lock(&lost_mu_);
   for (const char* reason : kChunkRefusalReasons) {
     chunks_lost_[reason] = &chunks_lost_family_.Add({{"reason", reason}});
   }
@@ -72,7 +72,7 @@ void ActorMetrics::RecordChunk(const v1::TrajectoryChunk& chunk, const ChunkRepo
 }
 
 void ActorMetrics::RecordLost(const std::string& reason, int n) {
-  absl::MutexLock lock(&lost_mu_);
+  MutexLock lock(&lost_mu_);
   auto it = chunks_lost_.find(reason);
   // The outbox maps every reason into the known set; "other" is the guard.
   if (it == chunks_lost_.end()) it = chunks_lost_.find("other");

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
-#include "absl/synchronization/mutex.h"
+#include "common/mutex.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "env/reward.h"
 
@@ -55,7 +55,7 @@ class ActorMetrics {
   prometheus::Counter& chunks_accepted_;
   prometheus::Gauge& risk_mean_;
   prometheus::Family<prometheus::Counter>& chunks_lost_family_;
-  absl::Mutex lost_mu_;  // a learner may send a reason not seen before
+  Mutex lost_mu_;  // a learner may send a reason not seen before
   std::map<std::string, prometheus::Counter*> chunks_lost_ ABSL_GUARDED_BY(lost_mu_);
   std::map<v1::EpisodeOutcome::Kind, prometheus::Counter*> episodes_;
   std::array<prometheus::Gauge*, env::kNumRewardTerms> reward_terms_{};  // kRewardTermNames

@@ -19,7 +19,7 @@ std::string LossReason(const std::string& learner_reason) {
 }  // namespace
 
 Resend ChunkOutbox::BeginSession(int64_t lease_id, int32_t actor_slot, int credits) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   in_flight_ = 0;
   credits_ = std::max(1, credits);
   broken_ = false;
@@ -44,21 +44,22 @@ Resend ChunkOutbox::BeginSession(int64_t lease_id, int32_t actor_slot, int credi
 }
 
 void ChunkOutbox::Add(const v1::TrajectoryChunk& chunk) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   unacked_.push_back(Pending{chunk, 1});
   counts_.chunks_sent += 1;
 }
 
 bool ChunkOutbox::AcquireCredit(absl::Duration timeout, const std::function<bool()>& stop) {
   const absl::Time deadline = absl::Now() + timeout;
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   const auto free = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
     return broken_ || in_flight_ < credits_;
   };
   while (!free()) {
     const absl::Time now = absl::Now();
     if (now >= deadline || stop()) return false;
-    mu_.AwaitWithTimeout(absl::Condition(&free), std::min(deadline - now, absl::Milliseconds(100)));
+    const absl::Duration wait = std::min(deadline - now, absl::Milliseconds(100));
+    mu_.AwaitWithTimeout(free, absl::ToChronoNanoseconds(wait));
   }
   if (broken_) return false;
   in_flight_ += 1;
@@ -66,7 +67,7 @@ bool ChunkOutbox::AcquireCredit(absl::Duration timeout, const std::function<bool
 }
 
 AckEffect ChunkOutbox::OnAck(const v1::ChunkAck& ack) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   for (auto it = unacked_.begin(); it != unacked_.end(); ++it) {
     if (it->chunk.sequence() != ack.sequence()) continue;
     unacked_.erase(it);
@@ -93,20 +94,20 @@ AckEffect ChunkOutbox::OnAck(const v1::ChunkAck& ack) {
 }
 
 void ChunkOutbox::MarkBroken() {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   broken_ = true;
 }
 
 void ChunkOutbox::WaitDrained(absl::Duration timeout) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   const auto drained = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
     return in_flight_ == 0 || broken_;
   };
-  mu_.AwaitWithTimeout(absl::Condition(&drained), timeout);
+  mu_.AwaitWithTimeout(drained, absl::ToChronoNanoseconds(timeout));
 }
 
 int ChunkOutbox::AbandonAll(const std::string& reason) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   const int n = static_cast<int>(unacked_.size());
   for (int i = 0; i < n; ++i) CountLost(reason);
   unacked_.clear();
@@ -120,29 +121,29 @@ void ChunkOutbox::CountLost(const std::string& reason) {
 }
 
 bool ChunkOutbox::progressed() const {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   return progressed_;
 }
 
 int64_t ChunkOutbox::more_wanted_sequence() const { return more_wanted_sequence_; }
 
 size_t ChunkOutbox::unacked() const {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   return unacked_.size();
 }
 
 int ChunkOutbox::in_flight() const {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   return in_flight_;
 }
 
 int ChunkOutbox::credits() const {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   return credits_;
 }
 
 OutboxCounts ChunkOutbox::counts() const {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   return counts_;
 }
 

@@ -29,8 +29,8 @@
 #include <vector>
 
 #include "absl/base/thread_annotations.h"
-#include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "common/mutex.h"
 #include "crowdrl/v1/learner.pb.h"
 
 namespace crowdrl::actor {
@@ -118,7 +118,7 @@ class ChunkOutbox {
   void CountLost(const std::string& reason) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const int max_resends_;
-  mutable absl::Mutex mu_;
+  mutable Mutex mu_;
   std::deque<Pending> unacked_ ABSL_GUARDED_BY(mu_);  // oldest first
   int in_flight_ ABSL_GUARDED_BY(mu_) = 0;
   int credits_ ABSL_GUARDED_BY(mu_) = 1;

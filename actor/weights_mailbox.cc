@@ -32,7 +32,7 @@ absl::StatusOr<bool> WeightsAssembler::Add(const v1::PolicyWeights& message) {
 }
 
 void WeightsMailbox::Reset() {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   version_ = -1;
   bytes_.clear();
   done_ = broken_ = false;
@@ -40,25 +40,25 @@ void WeightsMailbox::Reset() {
 }
 
 void WeightsMailbox::Publish(int64_t version, std::string bytes) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   version_ = version;
   bytes_ = std::move(bytes);
 }
 
 void WeightsMailbox::MarkDone() {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   done_ = true;
 }
 
 void WeightsMailbox::MarkBroken(std::string why) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   if (done_) return;
   broken_ = true;
   why_ = std::move(why);
 }
 
 void WeightsMailbox::Poke() {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   pokes_ += 1;  // releasing the lock re-evaluates the waiters' conditions
 }
 
@@ -66,7 +66,7 @@ WeightsMailbox::Wake WeightsMailbox::Wait(const std::function<bool(int64_t)>& re
                                           absl::Duration timeout,
                                           const std::function<bool()>& stop) {
   const absl::Time deadline = absl::Now() + timeout;
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   const auto woken = [&]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
     return done_ || broken_ || (version_ >= 0 && ready(version_));
   };
@@ -74,7 +74,8 @@ WeightsMailbox::Wake WeightsMailbox::Wait(const std::function<bool(int64_t)>& re
     if (stop()) return Wake::kStopped;
     const absl::Time now = absl::Now();
     if (now >= deadline) return Wake::kTimeout;
-    mu_.AwaitWithTimeout(absl::Condition(&woken), std::min(deadline - now, absl::Milliseconds(100)));
+    const absl::Duration wait = std::min(deadline - now, absl::Milliseconds(100));
+    mu_.AwaitWithTimeout(woken, absl::ToChronoNanoseconds(wait));
   }
   if (done_) return Wake::kDone;
   if (broken_) return Wake::kBroken;
@@ -82,7 +83,7 @@ WeightsMailbox::Wake WeightsMailbox::Wait(const std::function<bool(int64_t)>& re
 }
 
 int64_t WeightsMailbox::TakeIfNewer(int64_t have, std::string* bytes) {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   if (version_ <= have) return -1;
   bytes->swap(bytes_);
   bytes_.clear();
@@ -90,7 +91,7 @@ int64_t WeightsMailbox::TakeIfNewer(int64_t have, std::string* bytes) {
 }
 
 std::string WeightsMailbox::why() const {
-  absl::MutexLock lock(&mu_);
+  MutexLock lock(&mu_);
   return why_;
 }
 

@@ -16,8 +16,8 @@
 
 #include "absl/base/thread_annotations.h"
 #include "absl/status/statusor.h"
-#include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "common/mutex.h"
 #include "crowdrl/v1/learner.pb.h"
 
 namespace crowdrl::actor {
@@ -63,7 +63,7 @@ class WeightsMailbox {
   std::string why() const;
 
  private:
-  mutable absl::Mutex mu_;
+  mutable Mutex mu_;
   int64_t version_ ABSL_GUARDED_BY(mu_) = -1;
   std::string bytes_ ABSL_GUARDED_BY(mu_);
   bool done_ ABSL_GUARDED_BY(mu_) = false;

@@ -9,7 +9,6 @@
 #include <atomic>
 #include <cstdio>
 #include <filesystem>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -26,6 +25,7 @@
 #include "common/file_lock.h"
 #include "common/files.h"
 #include "common/json_writer.h"
+#include "common/mutex.h"
 #include "common/signals.h"
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
@@ -49,9 +49,12 @@ struct GridRun {
   std::vector<GridCell> cells;
   std::vector<GridParam> params;
   int total_selected = 0;
-  std::mutex mu;  // progress output and the aggregate files
-  int done = 0, running = 0, failed = 0, skipped_busy = 0;
-  std::vector<std::string> failures;
+  Mutex mu;  // also serializes the progress output and the aggregate files
+  int done ABSL_GUARDED_BY(mu) = 0;
+  int running ABSL_GUARDED_BY(mu) = 0;
+  int failed ABSL_GUARDED_BY(mu) = 0;
+  int skipped_busy ABSL_GUARDED_BY(mu) = 0;
+  std::vector<std::string> failures ABSL_GUARDED_BY(mu);
 };
 
 // Trains (or resumes) and evaluates one cell; writes cell.json last.
@@ -133,7 +136,7 @@ void Worker(GridRun& run, const std::vector<int>& order, std::atomic<size_t>& ne
     absl::StatusOr<std::unique_ptr<FileLock>> lock =
         FileLock::TryAcquire(absl::StrCat(run.out, "/cells/", cell.DirName(), ".lock"));
     if (!lock.ok() || FileLockHeld(dir + "/learner.lock")) {
-      std::lock_guard<std::mutex> l(run.mu);
+      MutexLock l(&run.mu);
       ++run.skipped_busy;
       std::fprintf(stderr,
                    "crowdrl grid: cell %d is being run by another process; skipped (run the "
@@ -143,7 +146,7 @@ void Worker(GridRun& run, const std::vector<int>& order, std::atomic<size_t>& ne
     }
     const CellState state = experiments::InspectCell(dir, run.budget);
     {
-      std::lock_guard<std::mutex> l(run.mu);
+      MutexLock l(&run.mu);
       ++run.running;
       std::fprintf(stderr, "crowdrl grid: cell %d (of %zu) %s (%s seed %u): %s; log %s/grid.log\n",
                    cell.index, run.cells.size(), cell.DirName().c_str(),
@@ -155,7 +158,7 @@ void Worker(GridRun& run, const std::vector<int>& order, std::atomic<size_t>& ne
     }
     const Clock::time_point start = Clock::now();
     const absl::Status status = RunCell(run, cell);
-    std::lock_guard<std::mutex> l(run.mu);
+    MutexLock l(&run.mu);
     --run.running;
     if (status.ok()) {
       ++run.done;
@@ -299,6 +302,7 @@ absl::Status RunGrid(const CommandContext& context) {
   std::fprintf(stderr,
                "crowdrl grid: %s/grid.md, grid.csv, grid_cells.csv%s written\n", out.c_str(),
                params.size() <= 2 ? ", heatmap_sr.svg, heatmap_itr.svg" : "");
+  MutexLock lock(&run.mu);  // the workers have ended; the lock is for the checker
   if (run.skipped_busy > 0) {
     std::fprintf(stderr,
                  "crowdrl grid: %d cells were busy in another process and skipped; run the "

@@ -25,7 +25,7 @@ absl::Status LearnerHub::Reject(const absl::Status& status) {
 }
 
 absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& request) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   absl::StatusOr<v1::Lease> lease = GrantLease(request);
   if (!lease.ok()) counters_.registers_refused += 1;
   return lease;
@@ -110,7 +110,7 @@ absl::StatusOr<v1::Lease> LearnerHub::GrantLease(const v1::RegisterRequest& requ
 }
 
 uint64_t LearnerHub::StreamOpened(uint64_t lease_id) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   counters_.open_streams += 1;
   const uint64_t stream_id = ++next_stream_id_;
   const auto it = leases_.find(lease_id);
@@ -154,7 +154,7 @@ void LearnerHub::ReleaseLease(std::map<uint64_t, Lease>::iterator it) {
 }
 
 void LearnerHub::StreamClosed(uint64_t stream_id) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   counters_.open_streams -= 1;
   const auto held = lease_of_stream_.find(stream_id);
   if (held == lease_of_stream_.end()) return;
@@ -172,7 +172,7 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   // Tensor checks need the lease's K but not the lock; look the lease up first.
   Lease lease;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     CountReceived(bytes);
     if (done_) {
       return Reject(Refusal(absl::StatusCode::kFailedPrecondition, ChunkRefusal::kTrainingDone,
@@ -193,7 +193,7 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   }
   const uint64_t lease_id = chunk.lease_id();
   if (chunk.actor_slot() != lease.slot) {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     return Reject(Refusal(
         absl::StatusCode::kInvalidArgument, ChunkRefusal::kSlotMismatch,
         absl::StrCat("chunk says slot ", chunk.actor_slot(), ", the lease has ", lease.slot)));
@@ -201,13 +201,13 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   const ChunkSpec spec{options_.config.ppo().num_steps(), lease.num_envs, options_.obs_dim,
                        options_.gru_hidden};
   if (bytes > MaxChunkBytes(spec)) {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     return Reject(Refusal(absl::StatusCode::kResourceExhausted, ChunkRefusal::kTooLarge,
                           absl::StrCat(bytes, " bytes; a chunk of this lease has at most ",
                                        MaxChunkBytes(spec))));
   }
   const absl::Status tensors = ValidateChunkTensors(chunk, spec);
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (!tensors.ok()) {
     return Reject(
         Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kInvalidTensor, tensors.message()));
@@ -240,19 +240,18 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
   const auto live = leases_.find(lease_id);  // released while the tensors were checked?
   if (live != leases_.end()) live->second.trained_on = true;
   queue_.push_back(QueuedChunk{std::move(chunk), std::move(sink), lease.actor_id, bytes});
-  queue_cv_.notify_one();
   return absl::OkStatus();
 }
 
 absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   CountReceived(bytes);
   return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUndecodable,
                         absl::StrCat(bytes, " bytes that are not a TrajectoryChunk")));
 }
 
 void LearnerHub::CountUnauthenticated(const std::string& reason) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   counters_.unauthenticated_by_reason[reason] += 1;
   if (options_.metrics != nullptr) options_.metrics->OnUnauthenticated(reason);
 }
@@ -264,37 +263,38 @@ void LearnerHub::CountReceived(int64_t bytes) {
 }
 
 void LearnerHub::CountStreamCut(const std::string& reason) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   counters_.streams_cut_by_reason[reason] += 1;
 }
 
 void LearnerHub::AddWatcher(WeightsWatcher* watcher) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   watchers_.insert(watcher);
   if (current_ != nullptr) watcher->Offer(current_);
   if (done_) watcher->OfferDone();
 }
 
 size_t LearnerHub::watcher_count() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return watchers_.size();
 }
 
 void LearnerHub::RemoveWatcher(WeightsWatcher* watcher) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   watchers_.erase(watcher);
 }
 
 bool LearnerHub::Pop(QueuedChunk* out, std::chrono::milliseconds timeout) {
-  std::unique_lock<std::mutex> lock(mu_);
-  if (!queue_cv_.wait_for(lock, timeout, [this] { return !queue_.empty(); })) return false;
+  MutexLock lock(&mu_);
+  const auto ready = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return !queue_.empty(); };
+  if (!mu_.AwaitWithTimeout(ready, timeout)) return false;
   *out = std::move(queue_.front());
   queue_.pop_front();
   return true;
 }
 
 std::deque<QueuedChunk> LearnerHub::Drain() {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   std::deque<QueuedChunk> out;
   out.swap(queue_);
   return out;
@@ -304,20 +304,20 @@ void LearnerHub::Publish(int64_t version, std::string bytes) {
   auto weights = std::make_shared<PublishedWeights>();
   weights->version = version;
   weights->bytes = std::move(bytes);
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   version_ = version;
   current_ = std::move(weights);
   for (WeightsWatcher* w : watchers_) w->Offer(current_);
 }
 
 void LearnerHub::FinishTraining() {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   done_ = true;
   for (WeightsWatcher* w : watchers_) w->OfferDone();
 }
 
 int LearnerHub::ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_age) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   const auto now = std::chrono::steady_clock::now();
   int expired = 0;
   for (auto it = leases_.begin(); it != leases_.end();) {
@@ -333,7 +333,7 @@ int LearnerHub::ExpireUnstreamedLeases(std::chrono::steady_clock::duration max_a
 }
 
 std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   std::map<uint64_t, int> out;
   for (const auto& [id, lease] : leases_) {
     if (lease.stream != 0) out[id] = lease.num_envs;
@@ -342,17 +342,17 @@ std::map<uint64_t, int> LearnerHub::StreamingLeaseEnvs() const {
 }
 
 int64_t LearnerHub::version() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return version_;
 }
 
 size_t LearnerHub::queue_depth() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return queue_.size();
 }
 
 HubCounters LearnerHub::counters() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return counters_;
 }
 

@@ -10,18 +10,18 @@
 #define CROWDRL_LEARNER_HUB_H_
 
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <set>
 #include <string>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "common/mutex.h"
 #include "crowdrl/v1/config.pb.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "learner/chunk_validation.h"
@@ -187,39 +187,43 @@ class LearnerHub {
     uint32_t seed_stream = 0;
     bool trained_on = false;  // a chunk of it was queued for the learner
   };
-  // Counts a Refusal() status by its reason; needs mu_.
-  absl::Status Reject(const absl::Status& status);
-  void CountReceived(int64_t bytes);  // one chunk of `bytes` read; needs mu_
-  absl::StatusOr<v1::Lease> GrantLease(const v1::RegisterRequest& request);  // needs mu_
+  // Counts a Refusal() status by its reason.
+  absl::Status Reject(const absl::Status& status) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // One chunk of `bytes` read.
+  void CountReceived(int64_t bytes) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::StatusOr<v1::Lease> GrantLease(const v1::RegisterRequest& request)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Releases the oldest leases still waiting for a stream until at most
-  // `keep` wait. Needs mu_.
-  void EvictWaitingLeases(size_t keep);
-  void ReleaseLease(std::map<uint64_t, Lease>::iterator it);  // needs mu_
+  // `keep` wait.
+  void EvictWaitingLeases(size_t keep) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void ReleaseLease(std::map<uint64_t, Lease>::iterator it) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // Binds the lease to the stream if neither is bound yet; true if they are
-  // bound to each other afterwards. Needs mu_.
-  bool Bind(uint64_t lease_id, Lease& lease, uint64_t stream_id);
+  // bound to each other afterwards.
+  bool Bind(uint64_t lease_id, Lease& lease, uint64_t stream_id)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const HubOptions options_;
-  mutable std::mutex mu_;
-  std::condition_variable queue_cv_;
-  std::deque<QueuedChunk> queue_;
-  std::map<uint64_t, Lease> leases_;               // live leases by id
-  std::map<std::string, uint64_t> lease_of_actor_;  // actor_id -> live lease id
+  mutable Mutex mu_;  // Pop waits on it for queue_
+  std::deque<QueuedChunk> queue_ ABSL_GUARDED_BY(mu_);
+  std::map<uint64_t, Lease> leases_ ABSL_GUARDED_BY(mu_);  // live leases by id
+  // actor_id -> live lease id
+  std::map<std::string, uint64_t> lease_of_actor_ ABSL_GUARDED_BY(mu_);
   // actor_id -> highest sequence queued from the stream holding its lease
   // (kept across its leases, so that a re-sent chunk is recognised).
-  std::map<std::string, int64_t> last_sequence_;
-  std::map<uint64_t, uint64_t> lease_of_stream_;  // stream id -> the lease it holds
-  uint64_t next_stream_id_ = 0;
-  std::set<int> used_slots_;
+  std::map<std::string, int64_t> last_sequence_ ABSL_GUARDED_BY(mu_);
+  // stream id -> the lease it holds
+  std::map<uint64_t, uint64_t> lease_of_stream_ ABSL_GUARDED_BY(mu_);
+  uint64_t next_stream_id_ ABSL_GUARDED_BY(mu_) = 0;
+  std::set<int> used_slots_ ABSL_GUARDED_BY(mu_);
   // Seed streams of leases that ended before any of their chunks was queued:
   // nothing trained on their episodes, so the next lease may take them.
-  std::set<uint32_t> unused_seed_streams_;
-  std::set<WeightsWatcher*> watchers_;
-  std::shared_ptr<const PublishedWeights> current_;
-  int64_t version_;
-  uint64_t leases_issued_;
-  bool done_ = false;
-  HubCounters counters_;
+  std::set<uint32_t> unused_seed_streams_ ABSL_GUARDED_BY(mu_);
+  std::set<WeightsWatcher*> watchers_ ABSL_GUARDED_BY(mu_);
+  std::shared_ptr<const PublishedWeights> current_ ABSL_GUARDED_BY(mu_);
+  int64_t version_ ABSL_GUARDED_BY(mu_);
+  uint64_t leases_issued_ ABSL_GUARDED_BY(mu_);
+  bool done_ ABSL_GUARDED_BY(mu_) = false;
+  HubCounters counters_ ABSL_GUARDED_BY(mu_);
 };
 
 }  // namespace crowdrl::learner

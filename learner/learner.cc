@@ -185,7 +185,7 @@ void Learner::Publish() {
 }
 
 absl::Status Learner::WriteState() {
-  std::lock_guard<std::mutex> lock(state_mu_);
+  MutexLock lock(&state_mu_);
   return dir_.WriteState(PersistedState{version_high_.load(), leases_issued_.load()});
 }
 
@@ -267,7 +267,7 @@ absl::Status Learner::Update() {
   p.connected_actors = hub_->counters().bound_streams;
   p.last = stats;
   {
-    std::lock_guard<std::mutex> lock(progress_mu_);
+    MutexLock lock(&progress_mu_);
     progress_ = p;
   }
   if (metrics_ != nullptr) {
@@ -419,7 +419,7 @@ absl::Status Learner::Run() {
 }
 
 LearnerProgress Learner::progress() const {
-  std::lock_guard<std::mutex> lock(progress_mu_);
+  MutexLock lock(&progress_mu_);
   return progress_;
 }
 

@@ -26,7 +26,6 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 
@@ -34,7 +33,9 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "absl/base/thread_annotations.h"
 #include "common/metrics.h"
+#include "common/mutex.h"
 #include "common/protocol.h"
 #include "crowdrl/v1/config.pb.h"
 #include "learner/batch_assembler.h"
@@ -128,7 +129,7 @@ class Learner {
   // Counts chunks the loop drops (summary.json and Prometheus).
   void CountDropped(ChunkRefusal refusal, int64_t chunks);
   absl::Status WriteCheckpoint();
-  absl::Status WriteState();
+  absl::Status WriteState() ABSL_LOCKS_EXCLUDED(state_mu_);
   absl::Status AppendCurve(const PpoStats& stats, const std::vector<v1::EpisodeOutcome>& episodes,
                            double mean_lag, int chunks);
   absl::Status WriteSummary(const absl::Status& run_status);
@@ -144,7 +145,7 @@ class Learner {
   // dir (written by the learner thread and the Register handler).
   std::atomic<int64_t> version_high_{0};
   std::atomic<uint64_t> leases_issued_{0};
-  std::mutex state_mu_;  // one writer of learner_state.txt at a time
+  Mutex state_mu_;  // one writer of learner_state.txt at a time (guards the file)
   std::unique_ptr<MetricsServer> metrics_server_;
   std::unique_ptr<LearnerMetrics> metrics_;
   std::unique_ptr<LearnerHub> hub_;
@@ -160,8 +161,8 @@ class Learner {
   BestCheckpoint best_;                     // checkpoints/best.pt
   int64_t chunks_used_ = 0;
   std::map<std::string, int64_t> dropped_;
-  mutable std::mutex progress_mu_;  // guards the copy progress() reads
-  LearnerProgress progress_;
+  mutable Mutex progress_mu_;
+  LearnerProgress progress_ ABSL_GUARDED_BY(progress_mu_);  // the copy progress() reads
 };
 
 }  // namespace crowdrl::learner

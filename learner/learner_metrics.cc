@@ -1,5 +1,7 @@
 #include "learner/learner_metrics.h"
 
+#include <iterator>
+
 #include "common/episode_kinds.h"
 #include "common/protocol.h"
 
@@ -42,6 +44,12 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
                                  "Serialized bytes of the chunks read")),
       chunks_used_(AddCounter(r, "crowdrl_learner_chunks_used_total",
                               "Chunks accepted into a training batch")),
+      dropped_(CounterFamily(r, "crowdrl_learner_chunks_dropped_total",
+                             "Chunks refused or dropped, by reason"),
+               {std::begin(kChunkRefusalReasons), std::end(kChunkRefusalReasons)}),
+      unauthenticated_(CounterFamily(r, "crowdrl_learner_unauthenticated_total",
+                                     "Calls refused for their credentials, by reason"),
+                       {std::begin(kAuthFailureReasons), std::end(kAuthFailureReasons)}),
       connected_actors_(AddGauge(r, "crowdrl_learner_connected_actors",
                                  "Open trajectory streams")),
       policy_lag_(AddHistogram(r, "crowdrl_learner_policy_lag",
@@ -58,12 +66,6 @@ LearnerMetrics::LearnerMetrics(prometheus::Registry& r)
                              "Timeout rate of the last 100 training episodes")),
       checkpoint_age_(AddGauge(r, "crowdrl_learner_checkpoint_age_seconds",
                                "Seconds since the last checkpoint (or since start)")) {
-  dropped_.family = &CounterFamily(r, "crowdrl_learner_chunks_dropped_total",
-                                   "Chunks refused or dropped, by reason");
-  for (const char* reason : kChunkRefusalReasons) Series(dropped_, reason);
-  unauthenticated_.family = &CounterFamily(r, "crowdrl_learner_unauthenticated_total",
-                                           "Calls refused for their credentials, by reason");
-  for (const char* reason : kAuthFailureReasons) Series(unauthenticated_, reason);
   auto& episodes = CounterFamily(r, "crowdrl_learner_episodes_total",
                                  "Finished training episodes, by outcome");
   for (v1::EpisodeOutcome::Kind kind : kEpisodeKinds) {
@@ -108,19 +110,23 @@ void LearnerMetrics::OnChunkReceived(int64_t bytes) {
 }
 
 void LearnerMetrics::OnChunksDropped(const std::string& reason, int64_t count) {
-  Series(dropped_, reason).Increment(static_cast<double>(count));
+  dropped_[reason].Increment(static_cast<double>(count));
 }
 
 void LearnerMetrics::OnUnauthenticated(const std::string& reason) {
-  Series(unauthenticated_, reason).Increment();
+  unauthenticated_[reason].Increment();
 }
 
-prometheus::Counter& LearnerMetrics::Series(ByReason& by, const std::string& reason) {
-  std::lock_guard<std::mutex> lock(series_mu_);
-  auto it = by.series.find(reason);
-  if (it == by.series.end()) {
-    it = by.series.emplace(reason, &by.family->Add({{"reason", reason}})).first;
-  }
+LearnerMetrics::ByReason::ByReason(prometheus::Family<prometheus::Counter>& family,
+                                   const std::vector<const char*>& known)
+    : family_(family) {
+  for (const char* reason : known) (*this)[reason];
+}
+
+prometheus::Counter& LearnerMetrics::ByReason::operator[](const std::string& reason) {
+  MutexLock lock(&mu_);
+  auto it = series_.find(reason);
+  if (it == series_.end()) it = series_.emplace(reason, &family_.Add({{"reason", reason}})).first;
   return *it->second;
 }
 

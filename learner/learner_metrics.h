@@ -9,11 +9,12 @@
 
 #include <cstdint>
 #include <map>
-#include <mutex>
 #include <string>
 #include <vector>
 
+#include "absl/base/thread_annotations.h"
 #include "common/metrics.h"
+#include "common/mutex.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "learner/update_stats.h"
 
@@ -57,12 +58,17 @@ class LearnerMetrics {
   // One series per reason, made up front for every reason the code knows
   // (a dashboard sees zeros rather than missing series); a reason added
   // later without a list entry gets its series on first use.
-  struct ByReason {
-    prometheus::Family<prometheus::Counter>* family = nullptr;
-    std::map<std::string, prometheus::Counter*> series;
+  class ByReason {
+   public:
+    ByReason(prometheus::Family<prometheus::Counter>& family,
+             const std::vector<const char*>& known);
+    prometheus::Counter& operator[](const std::string& reason) ABSL_LOCKS_EXCLUDED(mu_);
+
+   private:
+    prometheus::Family<prometheus::Counter>& family_;
+    Mutex mu_;  // lookups come from several threads
+    std::map<std::string, prometheus::Counter*> series_ ABSL_GUARDED_BY(mu_);
   };
-  prometheus::Counter& Series(ByReason& by, const std::string& reason);
-  std::mutex series_mu_;  // guards the two maps (lookups come from several threads)
   ByReason dropped_, unauthenticated_;
   prometheus::Gauge& connected_actors_;
   prometheus::Histogram& policy_lag_;

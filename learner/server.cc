@@ -8,10 +8,11 @@
 #include <algorithm>
 #include <chrono>
 #include <deque>
-#include <mutex>
 
+#include "absl/base/thread_annotations.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "common/mutex.h"
 #include "common/security.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
 #include "learner/chunk_validation.h"
@@ -35,7 +36,9 @@ class TrajectoryStream;
 // The ack side of one trajectory stream: acks may be sent from any thread;
 // one write is in flight at a time, the rest wait in order. The stream's
 // Finish comes only when no write is in flight, so `stream_` is valid while
-// `writing_` is set.
+// `writing_` is set. The lock is taken and released by hand: calls into gRPC
+// (StartWrite, Finish) are made after releasing it, and clang checks that
+// every path releases it exactly once.
 class AckChannel final : public AckSink {
  public:
   AckChannel(TrajectoryStream* stream, LearnerHub* hub) : stream_(stream), hub_(hub) {}
@@ -46,24 +49,25 @@ class AckChannel final : public AckSink {
   void Detach();
   // No more reads: the stream finished, or its client stopped reading acks.
   bool stop_reading() {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     return finished_ || overflowed_;
   }
 
  private:
-  // Needs mu_ held via `lock`; releases it.
-  void StartWriteOrFinish(std::unique_lock<std::mutex>& lock);
+  // Called with mu_ held; releases it.
+  void StartWriteOrFinish() ABSL_UNLOCK_FUNCTION(mu_);
 
-  std::mutex mu_;
-  TrajectoryStream* stream_;
-  LearnerHub* hub_;
-  std::deque<grpc::ByteBuffer> pending_;  // serialized acks
-  bool overflowed_ = false;  // more than kMaxPendingAcks waited: no more acks or reads
-  bool writing_ = false;
-  bool reads_done_ = false;
-  bool cancelled_ = false;
-  bool failed_ = false;
-  bool finished_ = false;
+  Mutex mu_;
+  TrajectoryStream* stream_ ABSL_GUARDED_BY(mu_);
+  LearnerHub* const hub_;
+  std::deque<grpc::ByteBuffer> pending_ ABSL_GUARDED_BY(mu_);  // serialized acks
+  // More than kMaxPendingAcks waited: no more acks or reads.
+  bool overflowed_ ABSL_GUARDED_BY(mu_) = false;
+  bool writing_ ABSL_GUARDED_BY(mu_) = false;
+  bool reads_done_ ABSL_GUARDED_BY(mu_) = false;
+  bool cancelled_ ABSL_GUARDED_BY(mu_) = false;
+  bool failed_ ABSL_GUARDED_BY(mu_) = false;
+  bool finished_ ABSL_GUARDED_BY(mu_) = false;
 };
 
 class TrajectoryStream final : public RawBidiReactor {
@@ -122,34 +126,40 @@ class TrajectoryStream final : public RawBidiReactor {
 };
 
 void AckChannel::Send(const v1::ChunkAck& ack) {
-  std::unique_lock<std::mutex> lock(mu_);
-  if (stream_ == nullptr || finished_ || failed_ || cancelled_ || overflowed_) return;
+  grpc::ByteBuffer serialized;
+  bool own_buffer = false;
+  if (!grpc::SerializationTraits<v1::ChunkAck>::Serialize(ack, &serialized, &own_buffer).ok()) {
+    return;  // an ack of a few scalars always serializes
+  }
+  mu_.Lock();
+  if (stream_ == nullptr || finished_ || failed_ || cancelled_ || overflowed_) {
+    mu_.Unlock();
+    return;
+  }
   if (pending_.size() >= kMaxPendingAcks) {
     // The client is not reading its acks: drop the queue (the write in flight
     // stays until it completes) and read no more from this stream, so HTTP/2
     // flow control stops the client. The call ends when the client goes.
     overflowed_ = true;
     while (pending_.size() > (writing_ ? 1u : 0u)) pending_.pop_back();
-    lock.unlock();
+    mu_.Unlock();
     hub_->CountStreamCut("unread_acks");
     return;
   }
-  grpc::ByteBuffer serialized;
-  bool own_buffer = false;
-  if (!grpc::SerializationTraits<v1::ChunkAck>::Serialize(ack, &serialized, &own_buffer).ok()) {
-    return;  // an ack of a few scalars always serializes
-  }
   pending_.push_back(std::move(serialized));
-  if (writing_) return;
-  StartWriteOrFinish(lock);
+  if (writing_) {
+    mu_.Unlock();
+    return;
+  }
+  StartWriteOrFinish();
 }
 
-void AckChannel::StartWriteOrFinish(std::unique_lock<std::mutex>& lock) {
+void AckChannel::StartWriteOrFinish() {
   if (!pending_.empty() && !failed_ && !cancelled_) {
     writing_ = true;
     const grpc::ByteBuffer* next = &pending_.front();  // deque: stable while we push back
     TrajectoryStream* stream = stream_;
-    lock.unlock();
+    mu_.Unlock();
     stream->StartWrite(next);
     return;
   }
@@ -158,35 +168,45 @@ void AckChannel::StartWriteOrFinish(std::unique_lock<std::mutex>& lock) {
     finished_ = true;
     TrajectoryStream* stream = stream_;
     const bool ok = reads_done_ && !cancelled_ && !failed_;
-    lock.unlock();
+    mu_.Unlock();
     stream->Finish(ok ? grpc::Status::OK : grpc::Status::CANCELLED);
+    return;
   }
+  mu_.Unlock();
 }
 
 void AckChannel::WriteDone(bool ok) {
-  std::unique_lock<std::mutex> lock(mu_);
+  mu_.Lock();
   pending_.pop_front();
   if (!ok) {
     failed_ = true;
     pending_.clear();
   }
-  StartWriteOrFinish(lock);
+  StartWriteOrFinish();
 }
 
 void AckChannel::ReadsDone() {
-  std::unique_lock<std::mutex> lock(mu_);
+  mu_.Lock();
   reads_done_ = true;
-  if (!writing_) StartWriteOrFinish(lock);
+  if (writing_) {
+    mu_.Unlock();
+    return;
+  }
+  StartWriteOrFinish();
 }
 
 void AckChannel::Cancelled() {
-  std::unique_lock<std::mutex> lock(mu_);
+  mu_.Lock();
   cancelled_ = true;
-  if (!writing_) StartWriteOrFinish(lock);
+  if (writing_) {
+    mu_.Unlock();
+    return;
+  }
+  StartWriteOrFinish();
 }
 
 void AckChannel::Detach() {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   stream_ = nullptr;
   finished_ = true;
 }
@@ -201,26 +221,29 @@ class PolicyStream final : public grpc::ServerWriteReactor<v1::PolicyWeights>,
   }
 
   void Offer(std::shared_ptr<const PublishedWeights> weights) override {
-    std::unique_lock<std::mutex> lock(mu_);
-    if (weights->version <= sent_version_) return;
+    mu_.Lock();
+    if (weights->version <= sent_version_) {
+      mu_.Unlock();
+      return;
+    }
     next_ = std::move(weights);
-    if (!writing_) StartNext(lock);
+    StartNextUnlessWriting();
   }
   void OfferDone() override {
-    std::unique_lock<std::mutex> lock(mu_);
+    mu_.Lock();
     done_ = true;
-    if (!writing_) StartNext(lock);
+    StartNextUnlessWriting();
   }
   void OnWriteDone(bool ok) override {
-    std::unique_lock<std::mutex> lock(mu_);
+    mu_.Lock();
     writing_ = false;
     if (!ok) failed_ = true;
-    StartNext(lock);
+    StartNext();
   }
   void OnCancel() override {
-    std::unique_lock<std::mutex> lock(mu_);
+    mu_.Lock();
     cancelled_ = true;
-    if (!writing_) StartNext(lock);
+    StartNextUnlessWriting();
   }
   void OnDone() override {
     hub_->RemoveWatcher(this);
@@ -228,11 +251,21 @@ class PolicyStream final : public grpc::ServerWriteReactor<v1::PolicyWeights>,
   }
 
  private:
-  // Needs mu_ held via `lock`; releases it before calling into gRPC.
-  void StartNext(std::unique_lock<std::mutex>& lock) {
-    if (finished_) return;
+  // Called with mu_ held; release it (before calling into gRPC).
+  void StartNextUnlessWriting() ABSL_UNLOCK_FUNCTION(mu_) {
+    if (writing_) {
+      mu_.Unlock();
+      return;
+    }
+    StartNext();
+  }
+  void StartNext() ABSL_UNLOCK_FUNCTION(mu_) {
+    if (finished_) {
+      mu_.Unlock();
+      return;
+    }
     if (cancelled_ || failed_) {
-      FinishLocked(lock, grpc::Status::CANCELLED);
+      FinishLocked(grpc::Status::CANCELLED);
       return;
     }
     if (sending_ == nullptr && next_ != nullptr) {
@@ -254,7 +287,7 @@ class PolicyStream final : public grpc::ServerWriteReactor<v1::PolicyWeights>,
         sending_ = nullptr;
       }
       writing_ = true;
-      lock.unlock();
+      mu_.Unlock();
       StartWrite(&message_);
       return;
     }
@@ -264,31 +297,37 @@ class PolicyStream final : public grpc::ServerWriteReactor<v1::PolicyWeights>,
       message_.set_policy_version(sent_version_);
       message_.set_training_done(true);
       writing_ = true;
-      lock.unlock();
+      mu_.Unlock();
       StartWrite(&message_);
       return;
     }
-    if (done_sent_) FinishLocked(lock, grpc::Status::OK);
+    if (done_sent_) {
+      FinishLocked(grpc::Status::OK);
+      return;
+    }
+    mu_.Unlock();
   }
-  void FinishLocked(std::unique_lock<std::mutex>& lock, const grpc::Status& status) {
+  void FinishLocked(const grpc::Status& status) ABSL_UNLOCK_FUNCTION(mu_) {
     finished_ = true;
-    lock.unlock();
+    mu_.Unlock();
     Finish(status);
   }
 
-  LearnerHub* hub_;
-  std::mutex mu_;
-  int64_t sent_version_;
-  std::shared_ptr<const PublishedWeights> next_;     // newest version not yet started
-  std::shared_ptr<const PublishedWeights> sending_;  // version whose parts are going out
-  int part_ = 0;
-  v1::PolicyWeights message_;
-  bool writing_ = false;
-  bool done_ = false;
-  bool done_sent_ = false;
-  bool cancelled_ = false;
-  bool failed_ = false;
-  bool finished_ = false;
+  LearnerHub* const hub_;
+  Mutex mu_;
+  int64_t sent_version_ ABSL_GUARDED_BY(mu_);
+  // The newest version not yet started.
+  std::shared_ptr<const PublishedWeights> next_ ABSL_GUARDED_BY(mu_);
+  // The version whose parts are going out.
+  std::shared_ptr<const PublishedWeights> sending_ ABSL_GUARDED_BY(mu_);
+  int part_ ABSL_GUARDED_BY(mu_) = 0;
+  v1::PolicyWeights message_ ABSL_GUARDED_BY(mu_);  // the write in flight
+  bool writing_ ABSL_GUARDED_BY(mu_) = false;
+  bool done_ ABSL_GUARDED_BY(mu_) = false;
+  bool done_sent_ ABSL_GUARDED_BY(mu_) = false;
+  bool cancelled_ ABSL_GUARDED_BY(mu_) = false;
+  bool failed_ ABSL_GUARDED_BY(mu_) = false;
+  bool finished_ ABSL_GUARDED_BY(mu_) = false;
 };
 
 // A call refused before it started (UNAUTHENTICATED).

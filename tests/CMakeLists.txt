@@ -116,19 +116,30 @@ add_dependencies(hostile_test crowdrl)
 
 add_subdirectory(fuzz)
 
-# Clang's thread-safety analysis over the files whose shared state is
-# annotated (absl::Mutex, ABSL_GUARDED_BY): a member touched without its lock
-# fails the build of this test's input. GCC ignores the annotations, so this
-# runs where clang++ is installed (not part of the install step: see
-# docs/development.md).
+# Clang's thread-safety analysis over every file whose shared state is
+# guarded by a lock (common/mutex.h, ABSL_GUARDED_BY): a member touched
+# without its lock, or a path that leaves a lock held, fails this test. GCC
+# ignores the annotations, so this runs where clang++ is installed (not part
+# of the install step: see docs/development.md).
 find_program(CROWDRL_CLANGXX NAMES clang++ clang++-16 clang++-15 clang++-14)
 if(CROWDRL_CLANGXX)
-  foreach(src actor/actor_metrics.cc actor/chunk_outbox.cc actor/weights_mailbox.cc)
+  set(CROWDRL_THREAD_SAFETY_INCLUDES -I${PROJECT_SOURCE_DIR} -I${PROJECT_BINARY_DIR}/proto)
+  get_target_property(CROWDRL_EIGEN_INCLUDES Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  foreach(dir ${TORCH_INCLUDE_DIRS} ${CROWDRL_EIGEN_INCLUDES})
+    # /usr/include is searched anyway; naming it again breaks libstdc++'s
+    # #include_next.
+    if(NOT dir STREQUAL "/usr/include")
+      list(APPEND CROWDRL_THREAD_SAFETY_INCLUDES -isystem ${dir})
+    endif()
+  endforeach()
+  foreach(src actor/actor.cc actor/actor_metrics.cc actor/chunk_outbox.cc
+              actor/weights_mailbox.cc cli/grid_command.cc learner/hub.cc learner/learner.cc
+              learner/learner_metrics.cc learner/server.cc)
     add_test(NAME ThreadSafety.${src}
              COMMAND ${CROWDRL_CLANGXX} -std=c++17 -fsyntax-only -Wthread-safety
-                     -Werror=thread-safety -I${PROJECT_SOURCE_DIR} -I${PROJECT_BINARY_DIR}/proto
+                     -Werror=thread-safety ${CROWDRL_THREAD_SAFETY_INCLUDES}
                      ${PROJECT_SOURCE_DIR}/${src})
-    set_tests_properties(ThreadSafety.${src} PROPERTIES LABELS unit TIMEOUT 120)
+    set_tests_properties(ThreadSafety.${src} PROPERTIES LABELS unit TIMEOUT 300)
   endforeach()
 else()
   message(STATUS "clang++ not found: the ThreadSafety.* tests are not defined")

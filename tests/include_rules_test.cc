@@ -58,7 +58,7 @@ std::vector<Rule> Rules() {
       // The torch-free service target (learner/CMakeLists.txt).
       {"learner",
        {"chunk_validation", "hub", "learner_metrics", "best_tracker", "return_scaler",
-        "run_directory", "server"},
+        "run_directory", "server", "update_stats"},
        service},
       {"learner", {}, with({"learner", "grpcpp", "grpc", "prometheus"}, policy)},
       {"experiments", {}, with({"experiments", "common", "env", "absl", "Eigen"}, proto)},
