@@ -7,6 +7,8 @@ add_library(crowdrl_experiments
   paper_tables.cc
   render.cc
   report.cc
+  report_grid.cc
+  report_parts.cc
   results.cc
   svg.cc)
 add_library(crowdrl::experiments ALIAS crowdrl_experiments)

@@ -1,0 +1,69 @@
+// The pieces the sections of `crowdrl report` share (report.cc: runs,
+// Tables 1-2, curves, episodes; report_grid.cc: grids and Table 3): the
+// document writer (Markdown with SVG files beside it, or one HTML page),
+// tables, the paper's number format and curve smoothing. Internal to the
+// report; not a public API.
+#ifndef CROWDRL_EXPERIMENTS_REPORT_PARTS_H_
+#define CROWDRL_EXPERIMENTS_REPORT_PARTS_H_
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/str_cat.h"
+#include "experiments/paper_tables.h"
+#include "experiments/report.h"
+#include "experiments/results.h"
+#include "experiments/svg.h"
+
+namespace crowdrl::experiments {
+
+inline constexpr Metric kPaperMetrics[] = {kSr, kNt, kPl, kItr, kSd};
+inline constexpr int kSmoothUpdates = 25;
+inline constexpr size_t kMaxPlotPoints = 400;
+
+struct Table {
+  std::string caption;
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+};
+
+// As the paper prints them: SR with one decimal, everything else with two.
+std::string PaperValue(double v, Metric m);
+double PaperMetric(const PaperRow& r, Metric m);
+
+// A moving average over `window` points (shorter at the start).
+std::vector<double> Smooth(const std::vector<double>& v, int window);
+// Keeps at most `max_points` evenly spaced points (and the last one).
+void Thin(Series* s, size_t max_points);
+// Lower-case letters and digits, everything else '_' (file names).
+std::string SafeName(const std::string& s);
+
+// The report document: headings, paragraphs, tables and figures in order.
+class Writer {
+ public:
+  explicit Writer(const ReportOptions& o);
+  void Heading(int level, const std::string& text);
+  void Paragraph(const std::string& text);
+  void Emit(const Table& t);
+  // Embeds (HTML) or writes and links (Markdown) one SVG picture.
+  absl::Status Figure(const std::string& name, const std::string& svg, const std::string& alt);
+  // Writes the document; returns every path written, the document first.
+  absl::StatusOr<std::vector<std::string>> Finish();
+
+ private:
+  const ReportOptions& o_;
+  std::string files_dir_, files_rel_;
+  std::string doc_;
+  std::vector<std::string> written_;
+};
+
+// Table 3 (or a generic grid table), the cells' training curves and the
+// heatmaps of one `crowdrl grid` directory (report_grid.cc).
+absl::Status GridSection(Writer& w, const std::string& dir);
+
+}  // namespace crowdrl::experiments
+
+#endif  // CROWDRL_EXPERIMENTS_REPORT_PARTS_H_
