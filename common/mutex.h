@@ -36,7 +36,8 @@ class ABSL_LOCKABLE Mutex {
   }
 
   // With the lock held: waits until `ready()` (called with the lock held) is
-  // true, or `timeout` has passed. Returns ready().
+  // true, or `timeout` has passed. Returns ready(). `timeout` must be finite
+  // (it is added to the clock): callers that wait long loop in slices.
   template <typename Ready, typename Rep, typename Period>
   bool AwaitWithTimeout(Ready ready, std::chrono::duration<Rep, Period> timeout)
       ABSL_EXCLUSIVE_LOCKS_REQUIRED(this) {
