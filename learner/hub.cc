@@ -16,12 +16,13 @@ LearnerHub::LearnerHub(HubOptions options)
       version_(options_.initial_version),
       leases_issued_(options_.leases_issued) {}
 
-absl::Status LearnerHub::Reject(const absl::Status& status) {
-  const std::string reason = ReasonOf(status);
+absl::Status LearnerHub::Reject(absl::StatusCode code, ChunkRefusal refusal,
+                                absl::string_view detail) {
+  const std::string reason = ReasonName(refusal);
   counters_.chunks_rejected += 1;
   counters_.rejected_by_reason[reason] += 1;
   if (options_.metrics != nullptr) options_.metrics->OnChunksDropped(reason);
-  return status;
+  return Refusal(code, refusal, detail);
 }
 
 absl::StatusOr<v1::Lease> LearnerHub::Register(const v1::RegisterRequest& request) {
@@ -175,66 +176,66 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
     MutexLock lock(&mu_);
     CountReceived(bytes);
     if (done_) {
-      return Reject(Refusal(absl::StatusCode::kFailedPrecondition, ChunkRefusal::kTrainingDone,
-                            "this run has finished"));
+      return Reject(absl::StatusCode::kFailedPrecondition, ChunkRefusal::kTrainingDone,
+                    "this run has finished");
     }
     const auto it = leases_.find(chunk.lease_id());
     if (it == leases_.end()) {
-      return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUnknownLease,
-                            absl::StrCat("lease ", chunk.lease_id(), " is not live")));
+      return Reject(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUnknownLease,
+                    absl::StrCat("lease ", chunk.lease_id(), " is not live"));
     }
     if (!Bind(it->first, it->second, stream_id)) {
-      return Reject(Refusal(
+      return Reject(
           absl::StatusCode::kInvalidArgument, ChunkRefusal::kWrongStream,
           absl::StrCat("lease ", chunk.lease_id(),
-                       " is held by another stream, or this stream holds another lease")));
+                       " is held by another stream, or this stream holds another lease"));
     }
     lease = it->second;
   }
   const uint64_t lease_id = chunk.lease_id();
   if (chunk.actor_slot() != lease.slot) {
     MutexLock lock(&mu_);
-    return Reject(Refusal(
+    return Reject(
         absl::StatusCode::kInvalidArgument, ChunkRefusal::kSlotMismatch,
-        absl::StrCat("chunk says slot ", chunk.actor_slot(), ", the lease has ", lease.slot)));
+        absl::StrCat("chunk says slot ", chunk.actor_slot(), ", the lease has ", lease.slot));
   }
   const ChunkSpec spec{options_.config.ppo().num_steps(), lease.num_envs, options_.obs_dim,
                        options_.gru_hidden};
   if (bytes > MaxChunkBytes(spec)) {
     MutexLock lock(&mu_);
-    return Reject(Refusal(absl::StatusCode::kResourceExhausted, ChunkRefusal::kTooLarge,
-                          absl::StrCat(bytes, " bytes; a chunk of this lease has at most ",
-                                       MaxChunkBytes(spec))));
+    return Reject(absl::StatusCode::kResourceExhausted, ChunkRefusal::kTooLarge,
+                  absl::StrCat(bytes, " bytes; a chunk of this lease has at most ",
+                               MaxChunkBytes(spec)));
   }
   const absl::Status tensors = ValidateChunkTensors(chunk, spec);
   MutexLock lock(&mu_);
   if (!tensors.ok()) {
-    return Reject(
-        Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kInvalidTensor, tensors.message()));
+    return Reject(absl::StatusCode::kInvalidArgument, ChunkRefusal::kInvalidTensor,
+                  tensors.message());
   }
   if (chunk.policy_version() > version_ || chunk.policy_version() < 0) {
-    return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kFutureVersion,
-                          absl::StrCat("chunk of version ", chunk.policy_version(),
-                                       ", the learner is at ", version_)));
+    return Reject(absl::StatusCode::kInvalidArgument, ChunkRefusal::kFutureVersion,
+                  absl::StrCat("chunk of version ", chunk.policy_version(),
+                               ", the learner is at ", version_));
   }
   auto last = last_sequence_.find(lease.actor_id);
   if (last != last_sequence_.end() && chunk.sequence() <= last->second) {
-    return Reject(Refusal(absl::StatusCode::kAlreadyExists, ChunkRefusal::kDuplicateSequence,
-                          absl::StrCat("sequence ", chunk.sequence(), " after ", last->second)));
+    return Reject(absl::StatusCode::kAlreadyExists, ChunkRefusal::kDuplicateSequence,
+                  absl::StrCat("sequence ", chunk.sequence(), " after ", last->second));
   }
   const int64_t max_jump = options_.config.distributed().credits() + kSequenceJumpMargin;
   if (chunk.sequence() < 0 ||
       (last != last_sequence_.end() && chunk.sequence() - last->second > max_jump)) {
-    return Reject(Refusal(
+    return Reject(
         absl::StatusCode::kInvalidArgument, ChunkRefusal::kSequenceJump,
         absl::StrCat("sequence ", chunk.sequence(), " after ",
                      last != last_sequence_.end() ? last->second : -1, " (at most ", max_jump,
-                     " ahead)")));
+                     " ahead)"));
   }
   if (queue_.size() >= static_cast<size_t>(options_.config.distributed().queue_capacity())) {
-    return Reject(Refusal(
+    return Reject(
         absl::StatusCode::kResourceExhausted, ChunkRefusal::kQueueFull,
-        absl::StrCat(queue_.size(), " chunks queued; the actor exceeded its credits")));
+        absl::StrCat(queue_.size(), " chunks queued; the actor exceeded its credits"));
   }
   last_sequence_[lease.actor_id] = chunk.sequence();
   const auto live = leases_.find(lease_id);  // released while the tensors were checked?
@@ -246,8 +247,8 @@ absl::Status LearnerHub::Submit(v1::TrajectoryChunk chunk, int64_t bytes,
 absl::Status LearnerHub::RefuseUndecodable(int64_t bytes) {
   MutexLock lock(&mu_);
   CountReceived(bytes);
-  return Reject(Refusal(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUndecodable,
-                        absl::StrCat(bytes, " bytes that are not a TrajectoryChunk")));
+  return Reject(absl::StatusCode::kInvalidArgument, ChunkRefusal::kUndecodable,
+                absl::StrCat(bytes, " bytes that are not a TrajectoryChunk"));
 }
 
 void LearnerHub::CountUnauthenticated(const std::string& reason) {

@@ -22,6 +22,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "common/mutex.h"
+#include "common/protocol.h"
 #include "crowdrl/v1/config.pb.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "learner/chunk_validation.h"
@@ -187,8 +188,9 @@ class LearnerHub {
     uint32_t seed_stream = 0;
     bool trained_on = false;  // a chunk of it was queued for the learner
   };
-  // Counts a Refusal() status by its reason.
-  absl::Status Reject(const absl::Status& status) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Counts a refused chunk by its reason and returns the Refusal() status.
+  absl::Status Reject(absl::StatusCode code, ChunkRefusal refusal, absl::string_view detail)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   // One chunk of `bytes` read.
   void CountReceived(int64_t bytes) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::StatusOr<v1::Lease> GrantLease(const v1::RegisterRequest& request)
