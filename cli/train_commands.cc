@@ -40,9 +40,29 @@ namespace {
 
 using Clock = SteadyClock;
 
+// policy.init_checkpoint naming a directory (a run, a grid cell, a shipped
+// model) becomes the checkpoint file it stands for, as `crowdrl eval` picks
+// it, so the run's config records exactly which weights it started from.
+absl::Status ResolveInitCheckpoint(v1::RunConfig* config) {
+  const std::string given = config->policy().init_checkpoint();
+  if (given.empty()) return absl::OkStatus();
+  absl::StatusOr<experiments::ResolvedCheckpoint> resolved =
+      experiments::ResolveCheckpoint(given);
+  if (!resolved.ok()) {
+    return absl::Status(resolved.status().code(),
+                        absl::StrCat("policy.init_checkpoint: ", resolved.status().message()));
+  }
+  if (resolved->which != "file") {
+    std::fprintf(stderr, "crowdrl: policy.init_checkpoint %s: %s (%s)\n", given.c_str(),
+                 resolved->path.c_str(), resolved->Describe().c_str());
+  }
+  config->mutable_policy()->set_init_checkpoint(resolved->path);
+  return absl::OkStatus();
+}
+
 // The run config: on --resume with a checkpoint in run_dir, the checkpoint's
 // config with --set on top (a --config must describe that same config); else
-// default < --config < --set < extra.
+// default < --config < --set < extra, with policy.init_checkpoint resolved.
 absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
                                            const std::string& run_dir,
                                            const std::vector<std::string>& extra) {
@@ -86,7 +106,9 @@ absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
       return resumed;
     }
   }
-  return ResolveRunConfig(context, extra);
+  CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig config, ResolveRunConfig(context, extra));
+  CROWDRL_RETURN_IF_ERROR(ResolveInitCheckpoint(&config));
+  return config;
 }
 
 std::string DefaultRunDir() { return UtcNow("runs/train-%Y%m%d-%H%M%S"); }
@@ -108,8 +130,10 @@ absl::Status EvaluateCheckpoint(const std::string& checkpoint, const std::string
   return absl::OkStatus();
 }
 
-// "success rate on 500 test cases at 5 humans: 0.000 untrained -> 0.61 trained".
-absl::Status PrintBeforeAfter(const std::string& run_dir, const v1::EvalConfig& eval) {
+// "success rate on 500 test cases at 5 humans: 0.000 untrained -> 0.61 trained"
+// ("initial" instead of "untrained" for a run from policy.init_checkpoint).
+absl::Status PrintBeforeAfter(const std::string& run_dir, const v1::RunConfig& config) {
+  const v1::EvalConfig& eval = config.eval();
   CROWDRL_ASSIGN_OR_RETURN(const experiments::EvalFile before,
                            experiments::ReadEvalFile(run_dir + "/eval_untrained.json"));
   CROWDRL_ASSIGN_OR_RETURN(const experiments::EvalFile after,
@@ -120,8 +144,9 @@ absl::Status PrintBeforeAfter(const std::string& run_dir, const v1::EvalConfig& 
       first == env::kTestSeedBase
           ? absl::StrCat(after.cases, " test cases")
           : absl::StrCat(after.cases, " cases from seed ", first);
-  std::printf("\nsuccess rate on %s at %d humans: %.3f untrained -> %.3f trained\n",
-              cases.c_str(), after.rows[0].humans, before.rows[0].m[experiments::kSr],
+  std::printf("\nsuccess rate on %s at %d humans: %.3f %s -> %.3f trained\n", cases.c_str(),
+              after.rows[0].humans, before.rows[0].m[experiments::kSr],
+              config.policy().init_checkpoint().empty() ? "untrained" : "initial",
               after.rows[0].m[experiments::kSr]);
   return absl::OkStatus();
 }
@@ -145,9 +170,11 @@ absl::Status RunTrain(const CommandContext& context) {
       absl::GetFlag(FLAGS_eval_untrained) && !absl::GetFlag(FLAGS_skip_eval);
   const std::string untrained = run_dir + "/untrained.pt";
   if (eval_untrained && !std::filesystem::exists(untrained)) {
-    // The learner's initial weights (the same seeded initialisation).
+    // The learner's initial weights (the same seeded initialisation, or
+    // policy.init_checkpoint's).
     CROWDRL_RETURN_IF_ERROR(MakeDirectories(run_dir));
     CROWDRL_ASSIGN_OR_RETURN(policy::ActorCritic initial, policy::MakeNetwork(config));
+    CROWDRL_RETURN_IF_ERROR(learner::LoadInitialWeights(config, &initial).status());
     CROWDRL_RETURN_IF_ERROR(learner::SaveCheckpoint(untrained, config, {}, initial, nullptr,
                                                     nullptr));
   }
@@ -163,14 +190,15 @@ absl::Status RunTrain(const CommandContext& context) {
   }
   if (!absl::GetFlag(FLAGS_skip_eval) && !result.last_checkpoint.empty()) {
     if (eval_untrained) {
-      std::fprintf(stderr, "crowdrl train: evaluating the untrained policy on the test cases\n");
+      std::fprintf(stderr, "crowdrl train: evaluating the %s policy on the test cases\n",
+                   config.policy().init_checkpoint().empty() ? "untrained" : "initial");
       CROWDRL_RETURN_IF_ERROR(EvaluateCheckpoint(untrained, run_dir + "/eval_untrained.json"));
     }
     // The run directory: its best checkpoint when the learner kept one.
     std::fprintf(stderr, "crowdrl train: evaluating %s on the test cases\n", run_dir.c_str());
     CROWDRL_RETURN_IF_ERROR(EvaluateCheckpoint(run_dir, run_dir + "/eval.json"));
     if (eval_untrained) {
-      CROWDRL_RETURN_IF_ERROR(PrintBeforeAfter(run_dir, config.eval()));
+      CROWDRL_RETURN_IF_ERROR(PrintBeforeAfter(run_dir, config));
     }
   }
   std::fprintf(stderr,

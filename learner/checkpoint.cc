@@ -12,6 +12,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/string_view.h"
 #include "common/config.h"
 #include "common/files.h"
 #include "policy/policy.h"
@@ -146,6 +147,34 @@ absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
         absl::StrCat("checkpoint ", path, " is corrupt or truncated: ", e.what()));
   }
   return out;
+}
+
+absl::StatusOr<TrainingCounters> LoadInitialWeights(const v1::RunConfig& config,
+                                                    policy::ActorCritic* net) {
+  const std::string& path = config.policy().init_checkpoint();
+  if (path.empty()) return TrainingCounters{};
+  const auto fail = [&path](absl::StatusCode code, absl::string_view why) {
+    return absl::Status(code, absl::StrCat("policy.init_checkpoint ", path, ": ", why));
+  };
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    return fail(absl::StatusCode::kInvalidArgument,
+                "is a directory; `crowdrl train` and `crowdrl learner` resolve a run directory "
+                "to its checkpoints/best.pt, elsewhere name the checkpoint file");
+  }
+  // Read the stored config first, so that another kind of network is named
+  // as such rather than as a list of mismatched tensor shapes.
+  absl::StatusOr<CheckpointContents> stored = LoadCheckpoint(path);
+  if (!stored.ok()) return fail(stored.status().code(), stored.status().message());
+  const std::string& kind = stored->config.policy().kind();
+  if (kind != config.policy().kind()) {
+    return fail(absl::StatusCode::kInvalidArgument,
+                absl::StrCat("holds a `", kind, "` network and this run trains `",
+                             config.policy().kind(), "` (policy.kind)"));
+  }
+  absl::StatusOr<CheckpointContents> loaded = LoadCheckpoint(path, net);
+  if (!loaded.ok()) return fail(loaded.status().code(), loaded.status().message());
+  return loaded->counters;
 }
 
 absl::StatusOr<std::string> LoadNewestUsable(

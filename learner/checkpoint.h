@@ -54,6 +54,15 @@ absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
                                                   torch::optim::Optimizer* optimizer = nullptr,
                                                   at::Generator* generator = nullptr);
 
+// A new run's starting weights: policy.init_checkpoint (a checkpoint file)
+// loaded into *net, which must be of the config's architecture; nothing when
+// the field is empty. Returns the counters of the source checkpoint (for the
+// log line). NOT_FOUND / INVALID_ARGUMENT naming the field and the path: a
+// directory (the CLI resolves those), a file that is not a checkpoint, a
+// network of another kind or shape.
+absl::StatusOr<TrainingCounters> LoadInitialWeights(const v1::RunConfig& config,
+                                                    policy::ActorCritic* net);
+
 // Tries `load` on the checkpoints of dir, newest first, until one succeeds;
 // returns its path. Those that failed go to *failed (path, error), newest
 // first. DATA_LOSS naming dir and every error when none loads, NOT_FOUND

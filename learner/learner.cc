@@ -96,6 +96,15 @@ absl::Status Learner::Prepare() {
                    dir_.checkpoints().c_str());
     }
     CROWDRL_RETURN_IF_ERROR(dir_.StartFresh(validation_header));
+    if (const std::string& init = config_.policy().init_checkpoint(); !init.empty()) {
+      CROWDRL_ASSIGN_OR_RETURN(const TrainingCounters source,
+                               LoadInitialWeights(config_, &ppo_.net()));
+      std::fprintf(stderr,
+                   "crowdrl learner: new run starting from the weights of %s (update %lld, "
+                   "%lld env steps of its run)\n",
+                   init.c_str(), static_cast<long long>(source.updates),
+                   static_cast<long long>(source.env_steps));
+    }
   }
   // A version this run dir has seen before gets a new number, so chunks made
   // by a previous learner's weights are recognised as stale.

@@ -190,6 +190,71 @@ TEST(TrainingOptionsTest, ValidationChoosesBestAndSurvivesResume) {
       << picked.err;
 }
 
+// The first row of an eval.json's results.
+const google::protobuf::Value& FirstResult(const google::protobuf::Value& eval) {
+  return Field(eval, "results").list_value().values(0);
+}
+
+TEST(TrainingOptionsTest, InitCheckpointStartsANewRunFromAnotherRunsWeights) {
+  const std::string source = MakeTempDir("init_source");
+  const CommandResult trained = RunCrowdrl(TrainArgs(source, 960), 240);
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  const std::string source_eval = source + "/eval_20.json";
+  const CommandResult evaluated = RunCrowdrl(
+      {"eval", "--checkpoint=" + source, "--cases=20", "--out=" + source_eval}, 120);
+  ASSERT_EQ(evaluated.exit_code, 0) << evaluated.err;
+
+  // A new run from the source directory: its best.pt, named in the log and
+  // recorded in the run's config; fresh counters; the "initial" policy
+  // evaluated before training is the source's, case for case.
+  const std::string dir = MakeTempDir("init_target");
+  std::vector<std::string> args = TrainArgs(dir, 480);
+  args.erase(std::find(args.begin(), args.end(), "--skip_eval"));
+  for (const std::string& a :
+       {std::string("--eval_untrained"), std::string("--cases=20"), std::string("--set"),
+        "policy.init_checkpoint=" + source}) {
+    args.push_back(a);
+  }
+  const std::string best = source + "/checkpoints/best.pt";
+  const CommandResult run = RunCrowdrl(args, 240);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(absl::StrContains(run.err, absl::StrCat("policy.init_checkpoint ", source, ": ",
+                                                      best, " (best moving-average")))
+      << run.err;
+  EXPECT_TRUE(absl::StrContains(run.err, "new run starting from the weights of " + best))
+      << run.err;
+  EXPECT_TRUE(absl::StrContains(ReadFileOrDie(dir + "/config.textproto"),
+                                absl::StrCat("init_checkpoint: \"", best, "\"")));
+  EXPECT_TRUE(absl::StrContains(run.out, "initial -> ")) << run.out;
+  const auto curves = ReadCurves(dir);
+  ASSERT_EQ(curves.size(), 1u);
+  EXPECT_EQ(curves[0].at("env_steps"), 480);
+  const google::protobuf::Value before = FirstResult(ReadJson(dir + "/eval_untrained.json"));
+  const google::protobuf::Value reference = FirstResult(ReadJson(source_eval));
+  for (const char* key : {"success_rate", "collision_rate", "timeout_rate", "mean_return"}) {
+    EXPECT_EQ(Num(before, key), Num(reference, key)) << key;
+  }
+
+  // --resume continues from the run's own checkpoint: the source may be gone.
+  std::filesystem::remove_all(source);
+  std::vector<std::string> resume = TrainArgs(dir, 960);
+  resume.push_back("--resume");
+  const CommandResult resumed = RunCrowdrl(resume, 240);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_FALSE(absl::StrContains(resumed.err, "new run starting from")) << resumed.err;
+  EXPECT_EQ(ReadCurves(dir).size(), 2u);
+
+  // A path that is not there stops the run before it starts, naming the field.
+  std::vector<std::string> missing = TrainArgs(MakeTempDir("init_missing"), 480);
+  missing.push_back("--set");
+  missing.push_back("policy.init_checkpoint=" + source);
+  const CommandResult refused = RunCrowdrl(missing, 60);
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_TRUE(absl::StrContains(refused.err, "policy.init_checkpoint: checkpoint " + source +
+                                                 " does not exist"))
+      << refused.err;
+}
+
 TEST(TrainingOptionsTest, EvalOfADirectoryWithoutCheckpointsSaysSo) {
   const std::string dir = MakeTempDir("no_checkpoints");
   const CommandResult r =

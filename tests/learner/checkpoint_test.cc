@@ -90,6 +90,73 @@ TEST(CheckpointTest, RejectsCorruptTruncatedAndForeignFilesNamingThePath) {
   EXPECT_NE(mismatch.status().message().find(good), std::string::npos);
 }
 
+// Parameters of a and b, tensor by tensor, bit for bit.
+bool SameWeights(policy::ActorCritic& a, policy::ActorCritic& b) {
+  const std::vector<torch::Tensor> pa = a->parameters(), pb = b->parameters();
+  if (pa.size() != pb.size()) return false;
+  for (size_t i = 0; i < pa.size(); ++i) {
+    if (!torch::equal(pa[i], pb[i])) return false;
+  }
+  return true;
+}
+
+TEST(CheckpointTest, InitialWeightsComeFromInitCheckpointWhateverTheCrowdSize) {
+  const std::string dir = testing::MakeTempDir("ckpt_init");
+  auto trainer = LocalTrainer::Create(SmallConfig());
+  ASSERT_TRUE(trainer.ok());
+  (*trainer)->Iterate();
+  const std::string path = CheckpointPath(dir, 1);
+  CROWDRL_ASSERT_OK(SaveCheckpoint(path, (*trainer)->config(), {1, 8, 1},
+                                   (*trainer)->ppo().net(), nullptr, nullptr));
+  auto with = [&](const std::vector<std::string>& sets) {
+    std::vector<std::string> all = {"ppo.num_envs=2", "env.human_num=6", "seed=7"};
+    all.insert(all.end(), sets.begin(), sets.end());
+    auto config = LoadRunConfig("", all);
+    EXPECT_TRUE(config.ok()) << config.status();
+    return *config;
+  };
+
+  // Without the field: the seeded initialisation, untouched.
+  const v1::RunConfig plain = with({});
+  policy::ActorCritic fresh = *policy::MakeNetwork(plain);
+  policy::ActorCritic reference = *policy::MakeNetwork(plain);
+  auto none = LoadInitialWeights(plain, &fresh);
+  ASSERT_TRUE(none.ok()) << none.status();
+  EXPECT_EQ(none->updates, 0);
+  EXPECT_TRUE(SameWeights(fresh, reference));
+  EXPECT_FALSE(SameWeights(fresh, (*trainer)->ppo().net()));
+
+  // With it: the source's weights (trained at 4 humans, used at 6).
+  const v1::RunConfig init = with({"policy.init_checkpoint=" + path});
+  auto counters = LoadInitialWeights(init, &fresh);
+  ASSERT_TRUE(counters.ok()) << counters.status();
+  EXPECT_EQ(counters->updates, 1);
+  EXPECT_EQ(counters->env_steps, 8);
+  EXPECT_TRUE(SameWeights(fresh, (*trainer)->ppo().net()));
+
+  // Each refusal names the field and the path.
+  const auto expect_error = [&](const std::vector<std::string>& sets, absl::StatusCode code,
+                                const std::string& says) {
+    const v1::RunConfig config = with(sets);
+    policy::ActorCritic net = *policy::MakeNetwork(config);
+    const absl::Status s = LoadInitialWeights(config, &net).status();
+    EXPECT_EQ(s.code(), code) << s;
+    EXPECT_NE(s.message().find("policy.init_checkpoint " + config.policy().init_checkpoint()),
+              std::string::npos)
+        << s;
+    EXPECT_NE(s.message().find(says), std::string::npos) << s;
+  };
+  expect_error({"policy.init_checkpoint=" + dir}, absl::StatusCode::kInvalidArgument,
+               "is a directory");
+  expect_error({"policy.init_checkpoint=" + dir + "/missing.pt"}, absl::StatusCode::kNotFound,
+               "does not exist");
+  expect_error({"policy.init_checkpoint=" + path, "policy.kind=crowdnav"},
+               absl::StatusCode::kInvalidArgument, "holds a `lite` network");
+  // Another observation layout: the same kind, other input widths.
+  expect_error({"policy.init_checkpoint=" + path, "env.predictor=none"},
+               absl::StatusCode::kInvalidArgument, path);
+}
+
 TEST(CheckpointTest, PruneKeepsTheNewest) {
   const std::string dir = testing::MakeTempDir("ckpt_prune");
   auto trainer = LocalTrainer::Create(SmallConfig());
