@@ -1,10 +1,12 @@
 # crowdrl: distributed actor-learner PPO for robot crowd navigation.
 # One library target per folder (learner/ has two); dependencies point one way:
 #   env (Eigen + abseil only)
-#   proto <- common (config, files, metrics, TLS; reads env's parameter structs)
-#   common, env <- policy (torch) <- actor, learner <- cli
+#   proto <- common (files, JSON, locks, metrics, TLS; no env, no config)
+#   config_proto, env <- config (the run config and its conversion to env's
+#                                parameter structs; no gRPC, no Prometheus)
+#   config, common, env <- policy (torch) <- actor, learner <- cli
 #   common, proto <- learner_service (no torch, no env) <- learner
-#   common, env <- experiments (no torch) <- cli
+#   config, common, env <- experiments (no torch) <- cli
 # docs/development.md has the table; tests/include_rules_test.cc enforces it.
 cmake_minimum_required(VERSION 3.25)
 project(crowdrl VERSION 0.1.0 LANGUAGES CXX)
@@ -64,6 +66,7 @@ find_package(prometheus-cpp CONFIG REQUIRED)
 add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(env)
+add_subdirectory(config)
 add_subdirectory(policy)
 add_subdirectory(actor)
 add_subdirectory(learner)

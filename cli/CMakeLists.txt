@@ -13,7 +13,7 @@ add_executable(crowdrl
   train_commands.cc)
 target_include_directories(crowdrl PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl PRIVATE
-  crowdrl_common crowdrl_env crowdrl_policy crowdrl_learner crowdrl_actor
+  crowdrl_config crowdrl_common crowdrl_env crowdrl_policy crowdrl_learner crowdrl_actor
   crowdrl_experiments
   absl::flags absl::flags_parse absl::flags_usage absl::flags_reflection
   absl::str_format

@@ -8,7 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
-#include "common/config.h"
+#include "config/config.h"
 
 ABSL_FLAG(std::string, config, "",
           "Text-format config file (proto/crowdrl/v1/config.proto); the "

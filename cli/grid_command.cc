@@ -21,7 +21,6 @@
 #include "cli/commands.h"
 #include "cli/flags.h"
 #include "cli/process.h"
-#include "common/config.h"
 #include "common/file_lock.h"
 #include "common/files.h"
 #include "common/json_writer.h"
@@ -30,6 +29,7 @@
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "common/utc_time.h"
+#include "config/config.h"
 #include "experiments/grid.h"
 #include "experiments/results.h"
 

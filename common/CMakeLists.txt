@@ -1,13 +1,8 @@
-# Config loading and validation, status helpers, JSON output, files, stop
-# signals, the tensor wire codec. Reads
-# env/params.h (header-only passive structs) to convert the config.
-file(READ ${PROJECT_SOURCE_DIR}/configs/default.textproto CROWDRL_DEFAULT_CONFIG)
-configure_file(default_config.cc.in ${CMAKE_CURRENT_BINARY_DIR}/default_config.cc @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
-             ${PROJECT_SOURCE_DIR}/configs/default.textproto)
-
+# What every part shares below the run config: status helpers, CSV and JSON
+# output, files and locks, stop signals, the tensor wire codec, the learner
+# protocol helpers, the Prometheus endpoint and gRPC credentials. Knows
+# nothing of env/ or the config (config/).
 add_library(crowdrl_common
-  config.cc
   csv.cc
   file_lock.cc
   files.cc
@@ -16,8 +11,7 @@ add_library(crowdrl_common
   protocol.cc
   security.cc
   signals.cc
-  tensor_codec.cc
-  ${CMAKE_CURRENT_BINARY_DIR}/default_config.cc)
+  tensor_codec.cc)
 add_library(crowdrl::common ALIAS crowdrl_common)
 target_include_directories(crowdrl_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_common

@@ -11,9 +11,9 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
-#include "common/config.h"
 #include "common/files.h"
 #include "common/status_macros.h"
+#include "config/config.h"
 #include "experiments/grid.h"
 
 namespace crowdrl::experiments {

@@ -15,5 +15,5 @@ add_library(crowdrl_learner batch_assembler.cc best_checkpoint.cc checkpoint.cc 
 add_library(crowdrl::learner ALIAS crowdrl_learner)
 target_include_directories(crowdrl_learner PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_learner
-  PUBLIC crowdrl_learner_service crowdrl_policy crowdrl_env crowdrl_common torch
+  PUBLIC crowdrl_learner_service crowdrl_policy crowdrl_config crowdrl_env crowdrl_common torch
   PRIVATE absl::str_format absl::strings crowdrl_warnings)

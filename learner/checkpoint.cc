@@ -13,8 +13,8 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/string_view.h"
-#include "common/config.h"
 #include "common/files.h"
+#include "config/config.h"
 #include "policy/policy.h"
 #include "policy/weights.h"
 

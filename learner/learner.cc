@@ -7,12 +7,12 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "common/config.h"
 #include "common/files.h"
 #include "common/json_writer.h"
 #include "common/signals.h"
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
+#include "config/config.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
 #include "policy/chunk_codec.h"

@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "env/seeds.h"
 #include "policy/policy.h"
 

@@ -5,7 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "common/config.h"
+#include "config/config.h"
 #include "env/seeds.h"
 #include "policy/learned_robot_policy.h"
 

@@ -6,7 +6,7 @@ add_library(crowdrl_policy
 add_library(crowdrl::policy ALIAS crowdrl_policy)
 target_include_directories(crowdrl_policy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_policy
-  PUBLIC torch crowdrl_common crowdrl_env absl::status absl::statusor
+  PUBLIC torch crowdrl_config crowdrl_common crowdrl_env absl::status absl::statusor
   PRIVATE crowdrl_warnings ${CMAKE_DL_LIBS})
 # Every binary that links the policy gets blas_guard.o (the BLAS wrappers
 # LibTorch's calls bind to; policy/blas_guard.h), even when nothing in it

@@ -1,6 +1,6 @@
 #include "policy/policy.h"
 
-#include "common/config.h"
+#include "config/config.h"
 #include "env/crowd_env.h"
 
 namespace crowdrl::policy {

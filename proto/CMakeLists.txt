@@ -1,7 +1,15 @@
-# crowdrl.v1 messages (config) and the actor-learner service (gRPC).
+# crowdrl.v1 messages in two targets: crowdrl_config_proto (the run config,
+# protobuf only, so config/ builds without gRPC) and crowdrl_proto (the
+# actor-learner service and the health service, gRPC).
 find_package(gRPC CONFIG REQUIRED)
-add_library(crowdrl_proto crowdrl/v1/config.proto crowdrl/v1/learner.proto
-            grpc/health/v1/health.proto)
+add_library(crowdrl_config_proto crowdrl/v1/config.proto)
+protobuf_generate(TARGET crowdrl_config_proto LANGUAGE cpp
+                  IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
+                  PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
+target_include_directories(crowdrl_config_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(crowdrl_config_proto PUBLIC protobuf::libprotobuf)
+
+add_library(crowdrl_proto crowdrl/v1/learner.proto grpc/health/v1/health.proto)
 add_library(crowdrl::proto ALIAS crowdrl_proto)
 protobuf_generate(TARGET crowdrl_proto LANGUAGE cpp
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
@@ -12,4 +20,4 @@ protobuf_generate(TARGET crowdrl_proto LANGUAGE grpc
                   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}
                   PROTOC_OUT_DIR ${CMAKE_CURRENT_BINARY_DIR})
 target_include_directories(crowdrl_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
-target_link_libraries(crowdrl_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_link_libraries(crowdrl_proto PUBLIC crowdrl_config_proto protobuf::libprotobuf gRPC::grpc++)

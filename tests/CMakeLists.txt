@@ -38,22 +38,26 @@ crowdrl_test(actor_test unit
   SOURCES actor/chunk_outbox_test.cc actor/weights_mailbox_test.cc
   LIBS crowdrl_actor_session)
 crowdrl_test(common_test unit
-  SOURCES common/config_test.cc common/csv_test.cc common/learner_proto_test.cc
+  SOURCES common/csv_test.cc common/learner_proto_test.cc
           common/protocol_test.cc
           common/metrics_server_test.cc
   LIBS crowdrl_common)
+crowdrl_test(config_test unit
+  SOURCES config/config_test.cc
+  LIBS crowdrl_config)
 crowdrl_test(configs_conformance_test unit
   SOURCES configs_conformance_test.cc
-  LIBS crowdrl_env crowdrl_common)
+  LIBS crowdrl_config crowdrl_env crowdrl_common)
 crowdrl_test(hub_test unit
   SOURCES learner/hub_test.cc
-  LIBS crowdrl_learner_service crowdrl_env crowdrl_common)
+  LIBS crowdrl_learner_service crowdrl_config crowdrl_env crowdrl_common)
 crowdrl_test(learner_stats_test unit
   SOURCES learner/return_scaler_test.cc learner/run_directory_test.cc
   LIBS crowdrl_learner_service)
 crowdrl_test(server_test unit
   SOURCES learner/server_test.cc
-  LIBS crowdrl_learner_service crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+  LIBS crowdrl_learner_service crowdrl_config crowdrl_env crowdrl_common crowdrl_proto
+       absl::strings)
 crowdrl_test(learner_test unit
   SOURCES policy/networks_test.cc policy/gru_sequence_test.cc policy/rollout_test.cc
           policy/blas_guard_test.cc learner/ppo_test.cc
@@ -72,7 +76,7 @@ crowdrl_test(eval_checkpoint_test integration
 add_dependencies(eval_checkpoint_test crowdrl)
 crowdrl_test(distributed_test integration
   SOURCES integration/distributed_test.cc
-  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+  LIBS crowdrl_config crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(distributed_test crowdrl)
 crowdrl_test(training_options_test integration
   SOURCES integration/training_options_test.cc
@@ -88,7 +92,7 @@ crowdrl_test(metrics_test integration
 add_dependencies(metrics_test crowdrl)
 crowdrl_test(experiments_test unit
   SOURCES experiments/grid_test.cc experiments/render_test.cc experiments/report_test.cc
-  LIBS crowdrl_experiments crowdrl_env crowdrl_common absl::strings)
+  LIBS crowdrl_experiments crowdrl_config crowdrl_env crowdrl_common absl::strings)
 crowdrl_test(experiments_cli_test integration
   SOURCES integration/experiments_cli_test.cc
   LIBS absl::strings)
@@ -103,15 +107,15 @@ crowdrl_test(multihost_test integration
 add_dependencies(multihost_test crowdrl)
 crowdrl_test(faults_test integration
   SOURCES integration/faults_test.cc
-  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+  LIBS crowdrl_config crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(faults_test crowdrl)
 crowdrl_test(security_test integration
   SOURCES integration/security_test.cc
-  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+  LIBS crowdrl_config crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(security_test crowdrl)
 crowdrl_test(hostile_test integration
   SOURCES integration/hostile_test.cc
-  LIBS crowdrl_env crowdrl_common crowdrl_proto absl::strings)
+  LIBS crowdrl_config crowdrl_env crowdrl_common crowdrl_proto absl::strings)
 add_dependencies(hostile_test crowdrl)
 
 add_subdirectory(fuzz)

@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <memory>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "env/crowd_env.h"
 #include "env/robot_policy.h"
 #include "gtest/gtest.h"

@@ -36,12 +36,13 @@ std::vector<Rule> Rules() {
     return a;
   };
   const std::set<std::string> env = {"env", "absl", "Eigen"};
-  // env/params.h and env/seeds.h: the config's conversion to env's
-  // parameters and its seed ranges (issue 17 item 4 moves them out).
-  const std::set<std::string> common = with({"common", "absl", "prometheus", "grpcpp", "grpc",
-                                             "env"},
+  const std::set<std::string> common = with({"common", "absl", "prometheus", "grpcpp", "grpc"},
                                             proto);
-  const std::set<std::string> policy = with({"policy", "common", "env", "torch", "ATen", "Eigen"},
+  // The run config and its conversion to env's parameters and seed ranges;
+  // from common only its header-only status macros.
+  const std::set<std::string> config = with({"config", "common", "env", "absl"}, proto);
+  const std::set<std::string> policy = with({"policy", "config", "common", "env", "torch",
+                                             "ATen", "Eigen"},
                                             with(proto, {"absl"}));
   const std::set<std::string> service = with({"learner", "common", "absl", "grpcpp", "grpc",
                                               "prometheus"},
@@ -49,6 +50,7 @@ std::vector<Rule> Rules() {
   return {
       {"env", {}, env},
       {"common", {}, common},
+      {"config", {}, config},
       {"policy", {}, policy},
       // The torch-free session parts (actor/CMakeLists.txt).
       {"actor",
@@ -61,7 +63,8 @@ std::vector<Rule> Rules() {
         "run_directory", "server", "update_stats"},
        service},
       {"learner", {}, with({"learner", "grpcpp", "grpc", "prometheus"}, policy)},
-      {"experiments", {}, with({"experiments", "common", "env", "absl", "Eigen"}, proto)},
+      {"experiments", {}, with({"experiments", "config", "common", "env", "absl", "Eigen"},
+                               proto)},
       {"bench", {}, with({"benchmark"}, env)},
   };
 }
@@ -112,7 +115,7 @@ TEST(IncludeRulesTest, EveryFolderIncludesOnlyWhatItsLayerAllows) {
   std::vector<std::string> violations;
   int checked = 0;
   for (const std::string folder :
-       {"env", "common", "policy", "actor", "learner", "experiments", "bench"}) {
+       {"env", "common", "config", "policy", "actor", "learner", "experiments", "bench"}) {
     for (const auto& entry :
          std::filesystem::recursive_directory_iterator(SourcePath(folder))) {
       if (!entry.is_regular_file() || !IsSource(entry.path())) continue;
@@ -143,7 +146,7 @@ TEST(IncludeRulesTest, TheRulesForbidWhatTheyMustForbid) {
     return RuleFor(rules, folder, file)->allowed.count(top) > 0;
   };
   for (const std::string folder :
-       {"env", "common", "policy", "actor", "learner", "experiments", "bench"}) {
+       {"env", "common", "config", "policy", "actor", "learner", "experiments", "bench"}) {
     EXPECT_FALSE(allows(folder, "x.cc", "cli")) << folder;
     EXPECT_FALSE(allows(folder, "x.cc", "tests")) << folder;
   }
@@ -161,7 +164,12 @@ TEST(IncludeRulesTest, TheRulesForbidWhatTheyMustForbid) {
   for (const char* top : {"torch", "policy", "learner", "actor"}) {
     EXPECT_FALSE(allows("experiments", "x.cc", top)) << top;
   }
-  EXPECT_FALSE(allows("common", "x.cc", "torch"));
+  for (const char* top : {"torch", "env", "config"}) {
+    EXPECT_FALSE(allows("common", "x.cc", top)) << top;
+  }
+  for (const char* top : {"torch", "grpcpp", "grpc", "prometheus", "policy"}) {
+    EXPECT_FALSE(allows("config", "x.cc", top)) << top;
+  }
 }
 
 }  // namespace

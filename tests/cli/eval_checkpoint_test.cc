@@ -3,7 +3,7 @@
 #include <fstream>
 
 #include "absl/strings/str_cat.h"
-#include "common/config.h"
+#include "config/config.h"
 #include "gtest/gtest.h"
 #include "learner/checkpoint.h"
 #include "learner/local_trainer.h"

@@ -6,7 +6,7 @@
 #include <regex>
 
 #include "absl/strings/escaping.h"
-#include "common/config.h"
+#include "config/config.h"
 #include "env/robot_policy.h"
 #include "experiments/results.h"
 #include "experiments/svg.h"

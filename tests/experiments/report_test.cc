@@ -5,7 +5,7 @@
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
-#include "common/config.h"
+#include "config/config.h"
 #include "experiments/grid.h"
 #include "gtest/gtest.h"
 #include "tests/experiments/fixtures.h"

@@ -7,7 +7,7 @@
 # a real libFuzzer binary, <name>_fuzzer.
 set(CROWDRL_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 set(fuzz_libs_chunk crowdrl_learner_service crowdrl_common crowdrl_proto)
-set(fuzz_libs_config crowdrl_common)
+set(fuzz_libs_config crowdrl_config)
 set(fuzz_libs_csv crowdrl_common)
 set(fuzz_libs_learner crowdrl_learner)
 

@@ -3,7 +3,7 @@
 // return a status for anything, never crash.
 #include <string>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "crowdrl/v1/config.pb.h"
 #include "tests/fuzz/fuzz_target.h"
 

@@ -14,7 +14,7 @@
 
 #include <torch/torch.h>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"

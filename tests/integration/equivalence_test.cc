@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "gtest/gtest.h"
 #include "learner/local_trainer.h"
 #include "tests/integration/run_files.h"

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "common/config.h"
 #include "common/tensor_codec.h"
+#include "config/config.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
 #include "env/crowd_env.h"
 #include "tests/tensor_fill.h"

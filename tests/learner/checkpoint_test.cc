@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "gtest/gtest.h"
 #include "learner/local_trainer.h"
 #include "policy/policy.h"

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "common/config.h"
 #include "common/tensor_codec.h"
+#include "config/config.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
 #include "gtest/gtest.h"

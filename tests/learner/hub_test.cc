@@ -13,9 +13,9 @@
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
-#include "common/config.h"
 #include "common/protocol.h"
 #include "common/tensor_codec.h"
+#include "config/config.h"
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
 #include "learner/chunk_validation.h"

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <cstdio>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "env/evaluate.h"
 #include "env/seeds.h"
 #include "gtest/gtest.h"

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <memory>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "gtest/gtest.h"
 #include "learner/local_trainer.h"
 #include "policy/policy.h"

@@ -4,7 +4,7 @@
 
 #include <set>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
 #include "policy/policy.h"

@@ -5,7 +5,7 @@
 
 #include <set>
 
-#include "common/config.h"
+#include "config/config.h"
 #include "env/seeds.h"
 #include "gtest/gtest.h"
 #include "learner/chunk_validation.h"

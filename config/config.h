@@ -3,8 +3,8 @@
 // the rule and the value, e.g.
 //   "reward.adaptive.sigma must be > 0, got -1".
 // Order of precedence: embedded default < --config file < --set overrides.
-#ifndef CROWDRL_COMMON_CONFIG_H_
-#define CROWDRL_COMMON_CONFIG_H_
+#ifndef CROWDRL_CONFIG_CONFIG_H_
+#define CROWDRL_CONFIG_CONFIG_H_
 
 #include <string>
 #include <vector>
@@ -56,4 +56,4 @@ env::RewardParams ToRewardParams(const v1::RewardConfig& config);
 
 }  // namespace crowdrl
 
-#endif  // CROWDRL_COMMON_CONFIG_H_
+#endif  // CROWDRL_CONFIG_CONFIG_H_

@@ -1,6 +1,6 @@
-// Tests for common/config.h: defaults, files, --set overrides, validation
+// Tests for config/config.h: defaults, files, --set overrides, validation
 // messages, and the conversion to env/ parameters.
-#include "common/config.h"
+#include "config/config.h"
 
 #include "google/protobuf/descriptor.h"
 #include "gtest/gtest.h"
