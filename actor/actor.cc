@@ -25,6 +25,7 @@
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/env_batch.h"
 #include "env/seeds.h"
 #include "policy/chunk_codec.h"

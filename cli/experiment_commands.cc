@@ -21,7 +21,7 @@
 #include "cli/flags.h"
 #include "cli/output.h"
 #include "common/status_macros.h"
-#include "config/config.h"
+#include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/robot_policy.h"
 #include "env/seeds.h"

@@ -16,6 +16,7 @@
 #include "common/json_writer.h"
 #include "common/status_macros.h"
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/orca_query.h"
 #include "env/robot_policy.h"

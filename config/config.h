@@ -13,7 +13,6 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "crowdrl/v1/config.pb.h"
-#include "env/params.h"
 
 namespace crowdrl {
 
@@ -44,15 +43,10 @@ absl::StatusOr<v1::RunConfig> OverrideRunConfig(
 // The effective config as text format.
 std::string ConfigToText(const v1::RunConfig& config);
 
-// Conversions to env/'s passive structs. Preconditions: the config passed
-// ValidateRunConfig.
 // Seed of evaluation case 0: eval.first_seed, or the test cases' 1425.
 uint32_t FirstEvalSeed(const v1::EvalConfig& config);
 // Seed of validation case 0: checkpoint.validation_first_seed, or 425.
 uint32_t FirstValidationSeed(const v1::CheckpointConfig& config);
-
-env::EnvParams ToEnvParams(const v1::EnvConfig& config);
-env::RewardParams ToRewardParams(const v1::RewardConfig& config);
 
 }  // namespace crowdrl
 

@@ -13,6 +13,7 @@
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
 #include "policy/chunk_codec.h"

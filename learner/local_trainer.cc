@@ -2,7 +2,7 @@
 
 #include <cstdio>
 
-#include "config/config.h"
+#include "config/env_params.h"
 #include "env/seeds.h"
 #include "policy/policy.h"
 

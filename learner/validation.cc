@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/seeds.h"
 #include "policy/learned_robot_policy.h"
 

@@ -1,6 +1,6 @@
 #include "policy/policy.h"
 
-#include "config/config.h"
+#include "config/env_params.h"
 #include "env/crowd_env.h"
 
 namespace crowdrl::policy {

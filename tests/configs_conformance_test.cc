@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/robot_policy.h"
 #include "gtest/gtest.h"

@@ -1,6 +1,7 @@
 // Tests for config/config.h: defaults, files, --set overrides, validation
 // messages, and the conversion to env/ parameters.
 #include "config/config.h"
+#include "config/env_params.h"
 
 #include "google/protobuf/descriptor.h"
 #include "gtest/gtest.h"

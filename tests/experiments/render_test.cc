@@ -7,6 +7,7 @@
 
 #include "absl/strings/escaping.h"
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/robot_policy.h"
 #include "experiments/results.h"
 #include "experiments/svg.h"

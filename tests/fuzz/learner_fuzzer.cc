@@ -15,6 +15,7 @@
 #include <torch/torch.h>
 
 #include "config/config.h"
+#include "config/env_params.h"
 #include "crowdrl/v1/learner.pb.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"

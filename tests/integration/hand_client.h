@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "common/tensor_codec.h"
-#include "config/config.h"
+#include "config/env_params.h"
 #include "crowdrl/v1/learner.grpc.pb.h"
 #include "env/crowd_env.h"
 #include "tests/tensor_fill.h"

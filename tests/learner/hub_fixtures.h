@@ -8,6 +8,7 @@
 
 #include "common/tensor_codec.h"
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
 #include "gtest/gtest.h"

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/evaluate.h"
 #include "env/seeds.h"
 #include "gtest/gtest.h"

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "gtest/gtest.h"
 #include "policy/policy.h"

@@ -6,6 +6,7 @@
 #include <set>
 
 #include "config/config.h"
+#include "config/env_params.h"
 #include "env/seeds.h"
 #include "gtest/gtest.h"
 #include "learner/chunk_validation.h"
