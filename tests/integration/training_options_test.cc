@@ -255,6 +255,23 @@ TEST(TrainingOptionsTest, InitCheckpointStartsANewRunFromAnotherRunsWeights) {
       << refused.err;
 }
 
+// The models in models/ load and evaluate with this binary, from the source
+// tree as a fresh clone has it (weights only, their own config).
+TEST(TrainingOptionsTest, ShippedModelsEvaluateFromTheSourceTree) {
+  for (const std::string row : {"constvel_hhattn_crowdnav", "constvel_hhattn_ours"}) {
+    const std::string model = SourcePath("models/" + row);
+    const std::string out = MakeTempDir("shipped_" + row) + "/eval.json";
+    const CommandResult r =
+        RunCrowdrl({"eval", "--checkpoint=" + model, "--cases=8", "--out=" + out}, 120);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_TRUE(absl::StrContains(r.err, model + "/checkpoints/best.pt (best validation"))
+        << r.err;
+    const google::protobuf::Value result = FirstResult(ReadJson(out));
+    EXPECT_EQ(Num(result, "humans"), 20) << row;
+    EXPECT_EQ(Num(result, "episodes"), 8) << row;
+  }
+}
+
 TEST(TrainingOptionsTest, EvalOfADirectoryWithoutCheckpointsSaysSo) {
   const std::string dir = MakeTempDir("no_checkpoints");
   const CommandResult r =
