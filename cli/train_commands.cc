@@ -85,6 +85,11 @@ absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
       const std::string* latest = &latest_path;
       CROWDRL_ASSIGN_OR_RETURN(v1::RunConfig resumed,
                                ResolveRunConfig(context, extra, &stored.config));
+      // policy.init_checkpoint took effect when the run started: the same
+      // --set again at resume (a grid or a pod repeating its command) keeps
+      // the file the run recorded.
+      const std::string& init = stored.config.policy().init_checkpoint();
+      resumed.mutable_policy()->set_init_checkpoint(init);
       if (!absl::GetFlag(FLAGS_config).empty()) {
         // A restarted container passes the same --config again: accepted when
         // it describes the run being resumed (the actor split aside).
@@ -92,6 +97,7 @@ absl::StatusOr<v1::RunConfig> RunConfigFor(const CommandContext& context,
         v1::RunConfig a = resumed;
         a.mutable_distributed()->clear_envs_per_actor();
         given.mutable_distributed()->clear_envs_per_actor();
+        given.mutable_policy()->set_init_checkpoint(init);
         std::string diff;
         google::protobuf::util::MessageDifferencer differ;
         differ.ReportDifferencesToString(&diff);

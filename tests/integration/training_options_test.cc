@@ -235,14 +235,20 @@ TEST(TrainingOptionsTest, InitCheckpointStartsANewRunFromAnotherRunsWeights) {
     EXPECT_EQ(Num(before, key), Num(reference, key)) << key;
   }
 
-  // --resume continues from the run's own checkpoint: the source may be gone.
+  // --resume continues from the run's own checkpoint: the source may be gone,
+  // and the same --set again leaves the recorded file as it was.
   std::filesystem::remove_all(source);
   std::vector<std::string> resume = TrainArgs(dir, 960);
-  resume.push_back("--resume");
+  for (const std::string& a :
+       {std::string("--resume"), std::string("--set"), "policy.init_checkpoint=" + source}) {
+    resume.push_back(a);
+  }
   const CommandResult resumed = RunCrowdrl(resume, 240);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_FALSE(absl::StrContains(resumed.err, "new run starting from")) << resumed.err;
   EXPECT_EQ(ReadCurves(dir).size(), 2u);
+  EXPECT_TRUE(absl::StrContains(ReadFileOrDie(dir + "/config.textproto"),
+                                absl::StrCat("init_checkpoint: \"", best, "\"")));
 
   // A path that is not there stops the run before it starts, naming the field.
   std::vector<std::string> missing = TrainArgs(MakeTempDir("init_missing"), 480);
