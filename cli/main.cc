@@ -19,6 +19,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/strip.h"
 #include "cli/commands.h"
+#include "cli/version.h"
 #include "policy/allocator.h"
 
 namespace crowdrl::cli {
@@ -127,7 +128,7 @@ void PrintOverview() {
   std::printf(
       "\nEvery command takes --config=FILE and --set path.to.field=value "
       "(repeatable).\n`crowdrl <command> --help` lists its flags; "
-      "docs/cli.md has the details.\n");
+      "docs/cli.md has the details; `crowdrl --version` the build.\n");
 }
 
 void PrintCommandHelp(const Command& c) {
@@ -180,6 +181,9 @@ int Main(int argc, char** argv) {
         return 2;
       }
       matched->values->emplace_back(inline_value != nullptr ? inline_value : argv[++i]);
+    } else if (std::strcmp(arg, "--version") == 0) {
+      std::fputs(VersionText().c_str(), stdout);
+      return 0;
     } else if (std::strcmp(arg, "--help") == 0 || std::strcmp(arg, "-h") == 0 ||
                std::strcmp(arg, "-help") == 0) {
       help = true;

@@ -1,5 +1,7 @@
 // Tests for the crowdrl binary: each subcommand run as a real process.
 #include <cmath>
+#include <filesystem>
+#include <regex>
 #include <sstream>
 
 #include "absl/strings/ascii.h"
@@ -7,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
 #include "gtest/gtest.h"
 #include "tests/test_util.h"
 
@@ -163,6 +166,35 @@ TEST(CrowdrlCliTest, HelpListsEachCommandsFlags) {
   EXPECT_EQ(eval_help.exit_code, 0);
   EXPECT_NE(eval_help.out.find("--protocol"), std::string::npos) << eval_help.out;
   EXPECT_NE(eval_help.out.find("--set"), std::string::npos);
+}
+
+TEST(CrowdrlCliTest, VersionNamesTheReleaseTheCommitAndTheLibraries) {
+  const CommandResult r = RunCrowdrl({"--version"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> lines = absl::StrSplit(r.out, '\n', absl::SkipEmpty());
+  ASSERT_EQ(lines.size(), 2u) << r.out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_match(lines[0], m, std::regex(R"(crowdrl \d+\.\d+\.\d+ \(([^)]+)\))")))
+      << lines[0];
+  // Built from a checkout (as CI builds a clone): `git describe` names one of
+  // its commits, "-dirty" when the tree had changes.
+  if (std::filesystem::exists(testing::SourcePath(".git"))) {
+    const std::string described = m[1].str();
+    absl::string_view commit = described;
+    absl::ConsumeSuffix(&commit, "-dirty");
+    if (const size_t g = commit.rfind("-g"); g != absl::string_view::npos) {
+      commit.remove_prefix(g + 2);
+    }
+    std::string out;
+    EXPECT_EQ(testing::RunProgram({"git", "-C", testing::SourcePath("."), "cat-file", "-e",
+                                   absl::StrCat(commit, "^{commit}")},
+                                  "", &out),
+              0)
+        << m[1].str() << " is not a commit of this checkout";
+  }
+  EXPECT_TRUE(absl::StartsWith(lines[1], "LibTorch 1.")) << lines[1];
+  EXPECT_NE(lines[1].find(", gRPC 1."), std::string::npos) << lines[1];
+  EXPECT_NE(lines[1].find(", Protobuf 3."), std::string::npos) << lines[1];
 }
 
 TEST(CrowdrlCliTest, EveryCommandAndFlagIsDocumentedInCliMd) {
