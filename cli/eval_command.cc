@@ -18,7 +18,7 @@
 #include "cli/commands.h"
 #include "cli/flags.h"
 #include "cli/output.h"
-#include "common/json_writer.h"
+#include "common/proto_json.h"
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
@@ -170,37 +170,25 @@ absl::Status RunEval(const CommandContext& context) {
 
   const std::string out_path = absl::GetFlag(FLAGS_out);
   if (out_path.empty()) return absl::OkStatus();
-  JsonWriter json;
-  json.BeginObject()
-      .Field("robot_policy", policy_name)
-      .Field("protocol", ev.protocol())
-      .Field("cases", ev.cases())
-      .Key("first_seed").Int(FirstEvalSeed(ev))
-      .Field("checkpoint_kind", checkpoint_kind)
-      .Field("reward_kind", config.reward().kind())
-      .Field("predictor", config.env().predictor())
-      .Field("threads", threads)
-      .Key("results")
-      .BeginArray();
+  v1::EvalResult file;
+  file.set_robot_policy(policy_name);
+  file.set_protocol(ev.protocol());
+  file.set_cases(ev.cases());
+  file.set_first_seed(FirstEvalSeed(ev));
+  file.set_checkpoint_kind(checkpoint_kind);
+  file.set_reward_kind(config.reward().kind());
+  file.set_predictor(config.env().predictor());
+  file.set_threads(threads);
   for (size_t i = 0; i < counts.size(); ++i) {
     const env::EvalMetrics& m = results[i];
-    json.BeginObject()
-        .Field("humans", counts[i])
-        .Field("density_per_m2", Density(counts[i], arena))
-        .Field("episodes", m.episodes)
-        .Field("success_rate", m.success_rate)
-        .Field("collision_rate", m.collision_rate)
-        .Field("timeout_rate", m.timeout_rate)
-        .Field("navigation_time_s", m.nav_time)
-        .Field("path_length_m", m.path_length)
-        .Field("intrusion_time_ratio", m.intrusion_ratio)
-        .Field("social_distance_m", m.social_distance)
-        .Field("mean_return", m.mean_return)
-        .Field("wall_time_s", wall[i])
-        .EndObject();
+    v1::EvalRow& row = *file.add_results();
+    row.set_humans(counts[i]);
+    row.set_density_per_m2(Density(counts[i], arena));
+    row.set_episodes(m.episodes);
+    experiments::SetEvalMetrics(m, &row);
+    row.set_wall_time_s(wall[i]);
   }
-  json.EndArray().EndObject();
-  return WriteText(out_path, json.str() + "\n");
+  return WriteText(out_path, ProtoToJson(file));
 }
 
 }  // namespace crowdrl::cli

@@ -23,7 +23,7 @@
 #include "cli/process.h"
 #include "common/file_lock.h"
 #include "common/files.h"
-#include "common/json_writer.h"
+#include "common/proto_json.h"
 #include "common/mutex.h"
 #include "common/signals.h"
 #include "common/status_macros.h"
@@ -107,22 +107,18 @@ absl::Status RunCell(GridRun& run, const GridCell& cell) {
   if (StopRequested()) return absl::CancelledError("stopped");
   CROWDRL_RETURN_IF_ERROR(experiments::ReadEvalFile(dir + "/eval.json").status());
 
-  JsonWriter json;
-  json.BeginObject()
-      .Field("index", cell.index)
-      .Field("dir", cell.DirName())
-      .Key("seed").Int(cell.seed)
-      .Key("assignments").BeginObject();
-  for (const auto& [path, value] : cell.assignments) json.Field(path, value);
-  json.EndObject()
-      .Field("started_as", experiments::CellStateName(state))
-      .Field("train_wall_s", train_s)
-      .Field("eval_wall_s", SecondsSince(eval_start))
-      .Field("checkpoint", checkpoint)
-      .Field("checkpoint_kind", resolved->which)
-      .Field("finished_utc", UtcNow("%Y-%m-%dT%H:%M:%SZ"))
-      .EndObject();
-  return WriteFileAtomically(dir + "/cell.json", json.str() + "\n");
+  v1::GridCellResult done;
+  done.set_index(cell.index);
+  done.set_dir(cell.DirName());
+  done.set_seed(cell.seed);
+  for (const auto& [path, value] : cell.assignments) (*done.mutable_assignments())[path] = value;
+  done.set_started_as(experiments::CellStateName(state));
+  done.set_train_wall_s(train_s);
+  done.set_eval_wall_s(SecondsSince(eval_start));
+  done.set_checkpoint(checkpoint);
+  done.set_checkpoint_kind(resolved->which);
+  done.set_finished_utc(UtcNow("%Y-%m-%dT%H:%M:%SZ"));
+  return WriteProtoJson(dir + "/cell.json", done);
 }
 
 void Worker(GridRun& run, const std::vector<int>& order, std::atomic<size_t>& next) {

@@ -1,5 +1,5 @@
 # What every part shares below the run config: status helpers, CSV and JSON
-# output, files and locks, stop signals, the tensor wire codec, the learner
+# output (JsonWriter; proto_json for the result files' schema), files and locks, stop signals, the tensor wire codec, the learner
 # protocol helpers, the Prometheus endpoint and gRPC credentials. Knows
 # nothing of env/ or the config (config/).
 add_library(crowdrl_common
@@ -9,6 +9,7 @@ add_library(crowdrl_common
   json_writer.cc
   metrics.cc
   protocol.cc
+  proto_json.cc
   security.cc
   signals.cc
   tensor_codec.cc)

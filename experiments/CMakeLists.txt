@@ -14,6 +14,6 @@ add_library(crowdrl_experiments
 add_library(crowdrl::experiments ALIAS crowdrl_experiments)
 target_include_directories(crowdrl_experiments PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_experiments
-  PUBLIC crowdrl_config crowdrl_common crowdrl_env absl::status absl::statusor absl::strings
-         absl::str_format protobuf::libprotobuf
+  PUBLIC crowdrl_config crowdrl_common crowdrl_env crowdrl_results_proto absl::status
+         absl::statusor absl::strings absl::str_format protobuf::libprotobuf
   PRIVATE crowdrl_warnings)

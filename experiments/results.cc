@@ -12,6 +12,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_split.h"
 #include "common/files.h"
+#include "common/proto_json.h"
 #include "common/status_macros.h"
 #include "google/protobuf/util/json_util.h"
 
@@ -96,21 +97,56 @@ double MetricDisplay(Metric m, double value) {
   }
 }
 
+namespace {
+
+// The row's value of `m`, NaN when absent.
+double RowMetric(const v1::EvalRow& r, Metric m) {
+  auto value = [](bool has, double v) { return has ? v : std::nan(""); };
+  switch (m) {
+    case kSr: return value(r.has_success_rate(), r.success_rate());
+    case kCollision: return value(r.has_collision_rate(), r.collision_rate());
+    case kTimeout: return value(r.has_timeout_rate(), r.timeout_rate());
+    case kNt: return value(r.has_navigation_time_s(), r.navigation_time_s());
+    case kPl: return value(r.has_path_length_m(), r.path_length_m());
+    case kItr: return value(r.has_intrusion_time_ratio(), r.intrusion_time_ratio());
+    case kSd: return value(r.has_social_distance_m(), r.social_distance_m());
+    case kReturn: return value(r.has_mean_return(), r.mean_return());
+    case kNumMetrics: break;
+  }
+  return std::nan("");
+}
+
+}  // namespace
+
+void SetEvalMetrics(const env::EvalMetrics& m, v1::EvalRow* row) {
+  // An undefined value (NaN) stays absent.
+  auto set = [](double v, auto setter) {
+    if (std::isfinite(v)) setter(v);
+  };
+  set(m.success_rate, [row](double v) { row->set_success_rate(v); });
+  set(m.collision_rate, [row](double v) { row->set_collision_rate(v); });
+  set(m.timeout_rate, [row](double v) { row->set_timeout_rate(v); });
+  set(m.nav_time, [row](double v) { row->set_navigation_time_s(v); });
+  set(m.path_length, [row](double v) { row->set_path_length_m(v); });
+  set(m.intrusion_ratio, [row](double v) { row->set_intrusion_time_ratio(v); });
+  set(m.social_distance, [row](double v) { row->set_social_distance_m(v); });
+  set(m.mean_return, [row](double v) { row->set_mean_return(v); });
+}
+
 absl::StatusOr<EvalFile> ReadEvalFile(const std::string& path) {
-  CROWDRL_ASSIGN_OR_RETURN(const JsonObject json, ReadJsonObject(path));
+  v1::EvalResult proto;
+  CROWDRL_RETURN_IF_ERROR(ReadProtoJson(path, &proto));
   EvalFile file;
-  file.robot_policy = json.String("robot_policy");
-  file.protocol = json.String("protocol");
-  file.cases = static_cast<int>(json.Number("cases"));
-  for (const JsonObject& r : json.Objects("results")) {
+  file.robot_policy = proto.robot_policy();
+  file.protocol = proto.protocol();
+  file.cases = proto.cases();
+  for (const v1::EvalRow& r : proto.results()) {
     EvalRow row;
-    row.humans = static_cast<int>(r.Number("humans"));
-    row.density_per_m2 = r.Number("density_per_m2");
-    row.episodes = static_cast<int>(r.Number("episodes"));
-    for (int m = 0; m < kNumMetrics; ++m) {
-      row.m[m] = r.Number(MetricJsonKey(static_cast<Metric>(m)));
-    }
-    if (row.humans < 0 || !std::isfinite(row.m[kSr])) {
+    row.humans = r.humans();
+    row.density_per_m2 = r.density_per_m2();
+    row.episodes = r.episodes();
+    for (int m = 0; m < kNumMetrics; ++m) row.m[m] = RowMetric(r, static_cast<Metric>(m));
+    if (row.humans <= 0 || !std::isfinite(row.m[kSr])) {
       return absl::InvalidArgumentError(
           absl::StrCat(path, ": a results[] entry lacks humans or success_rate"));
     }

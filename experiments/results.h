@@ -1,4 +1,5 @@
-// Reading the result files of runs (eval.json, summary.json, curves.csv) and
+// Reading the result files of runs (eval.json, summary.json, curves.csv;
+// the JSON ones' schema is proto/crowdrl/v1/results.proto) and
 // aggregating evaluation metrics over seeds: the data layer under
 // `crowdrl grid` and `crowdrl report`.
 #ifndef CROWDRL_EXPERIMENTS_RESULTS_H_
@@ -11,6 +12,8 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "crowdrl/v1/results.pb.h"
+#include "env/evaluate.h"
 #include "google/protobuf/struct.pb.h"
 
 namespace crowdrl::experiments {
@@ -53,6 +56,9 @@ struct EvalFile {
   std::vector<EvalRow> rows;  // one per human count, in file order
 };
 absl::StatusOr<EvalFile> ReadEvalFile(const std::string& path);
+// The metrics of one human count into an eval.json row (crowdrl eval's
+// writer); undefined (NaN) values stay absent.
+void SetEvalMetrics(const env::EvalMetrics& m, v1::EvalRow* row);
 
 // The column key in eval.json, and a short label ("SR", "NT (s)", ...).
 const char* MetricJsonKey(Metric m);

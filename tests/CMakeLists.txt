@@ -40,8 +40,8 @@ crowdrl_test(actor_test unit
 crowdrl_test(common_test unit
   SOURCES common/csv_test.cc common/learner_proto_test.cc
           common/protocol_test.cc
-          common/metrics_server_test.cc
-  LIBS crowdrl_common)
+          common/metrics_server_test.cc common/proto_json_test.cc
+  LIBS crowdrl_common crowdrl_results_proto)
 crowdrl_test(config_test unit
   SOURCES config/config_test.cc
   LIBS crowdrl_config)
