@@ -153,3 +153,12 @@ endif()
 add_test(NAME Soak COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak.sh 600 4)
 set_tests_properties(Soak PROPERTIES LABELS slow TIMEOUT 1500
                      ENVIRONMENT CROWDRL_BIN=$<TARGET_FILE:crowdrl>)
+
+# The container image built with buildah and run for real (learner inside with
+# actors outside, and the reverse; scripts/image_test.sh): slow suite, as the
+# first build is a Release build of crowdrl inside the image. Skipped (77)
+# without buildah or root.
+add_test(NAME Image COMMAND ${PROJECT_SOURCE_DIR}/scripts/image_test.sh
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(Image PROPERTIES LABELS slow TIMEOUT 5400 SKIP_RETURN_CODE 77
+                     ENVIRONMENT CROWDRL_BIN=$<TARGET_FILE:crowdrl>)

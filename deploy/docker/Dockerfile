@@ -1,5 +1,7 @@
 # crowdrl image: `crowdrl` as the entrypoint, run as a non-root user.
-#   docker build -f deploy/docker/Dockerfile -t crowdrl:latest .
+#   scripts/image.sh           (buildah, no Docker engine; docs/deploy.md)
+#   docker build -f deploy/docker/Dockerfile -t crowdrl:latest \
+#     --build-arg CROWDRL_GIT_DESCRIBE=$(git describe --always --dirty) .
 #   docker run --rm crowdrl:latest train --run_dir=/runs/demo
 # Two stages on Debian 12: the builder has the -dev packages and compiles only
 # the crowdrl binary (no tests: they need ../shared/testdata); the runtime
@@ -12,10 +14,16 @@ RUN apt-get update -qq \
       libtorch-dev libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
       libeigen3-dev libabsl-dev prometheus-cpp-dev \
  && rm -rf /var/lib/apt/lists/*
+# .git is not copied (.dockerignore), so `crowdrl --version` takes the
+# commit from this argument. ccache writes to /ccache: scripts/image.sh
+# mounts a host folder there so a rebuild recompiles only what changed.
+ARG CROWDRL_GIT_DESCRIBE=unknown
+ENV CCACHE_DIR=/ccache
 WORKDIR /src
 COPY . .
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DCROWDRL_BUILD_TESTS=OFF -DCROWDRL_BUILD_BENCH=OFF \
+      -DCROWDRL_GIT_DESCRIBE="${CROWDRL_GIT_DESCRIBE}" \
  && cmake --build /build --target crowdrl \
  && install -m 0755 /build/cli/crowdrl /usr/local/bin/crowdrl
 
