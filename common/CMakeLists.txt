@@ -1,7 +1,8 @@
 # What every part shares below the run config: status helpers, CSV and JSON
-# output (JsonWriter; proto_json for the result files' schema), files and locks, stop signals, the tensor wire codec, the learner
-# protocol helpers, the Prometheus endpoint and gRPC credentials. Knows
-# nothing of env/ or the config (config/).
+# output (JsonWriter; proto_json for the result files' schema), files and
+# locks, stop signals, the tensor wire codec, the learner protocol helpers,
+# the Prometheus endpoint and gRPC credentials. Knows nothing of env/ or the
+# config (config/).
 add_library(crowdrl_common
   csv.cc
   file_lock.cc

@@ -146,7 +146,8 @@ absl::StatusOr<EvalFile> ReadEvalFile(const std::string& path) {
     row.density_per_m2 = r.density_per_m2();
     row.episodes = r.episodes();
     for (int m = 0; m < kNumMetrics; ++m) row.m[m] = RowMetric(r, static_cast<Metric>(m));
-    if (row.humans <= 0 || !std::isfinite(row.m[kSr])) {
+    // 0 humans is a valid evaluation (the robot alone).
+    if (row.humans < 0 || !std::isfinite(row.m[kSr])) {
       return absl::InvalidArgumentError(
           absl::StrCat(path, ": a results[] entry lacks humans or success_rate"));
     }

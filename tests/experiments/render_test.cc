@@ -152,6 +152,10 @@ TEST(ResultsTest, ReadsEvalFilesCurvesAndSpreads) {
   EXPECT_DOUBLE_EQ(MetricDisplay(kItr, eval->rows[1].m[kItr]), 10.0);
   crowdrl::testing::WriteOrDie(dir + "/bad.json", "{\"results\": [{\"humans\": 3}]}");
   EXPECT_FALSE(ReadEvalFile(dir + "/bad.json").ok());
+  // The robot alone (--humans=0) is a valid evaluation.
+  crowdrl::testing::WriteOrDie(dir + "/alone.json",
+                               "{\"results\": [{\"humans\": 0, \"success_rate\": 1}]}");
+  EXPECT_TRUE(ReadEvalFile(dir + "/alone.json").ok());
   crowdrl::testing::WriteOrDie(dir + "/broken.json", "{\"results\": [");
   const auto broken = ReadEvalFile(dir + "/broken.json");
   ASSERT_FALSE(broken.ok());
