@@ -2,7 +2,7 @@
 # the distributed learner. crowdrl_learner_service (gRPC server, hub, chunk
 # validation) has no LibTorch, so it builds fast and fuzzes alone.
 add_library(crowdrl_learner_service chunk_validation.cc hub.cc learner_metrics.cc
-  best_tracker.cc return_scaler.cc run_directory.cc server.cc)
+  best_tracker.cc return_scaler.cc run_directory.cc server.cc policy_stream.cc)
 target_include_directories(crowdrl_learner_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_learner_service
   PUBLIC crowdrl_common crowdrl_proto absl::status absl::statusor absl::synchronization

@@ -59,8 +59,8 @@ std::vector<Rule> Rules() {
       {"actor", {}, with({"actor", "grpcpp", "grpc", "prometheus"}, policy)},
       // The torch-free service target (learner/CMakeLists.txt).
       {"learner",
-       {"chunk_validation", "hub", "learner_metrics", "best_tracker", "return_scaler",
-        "run_directory", "server", "update_stats"},
+       {"chunk_validation", "hub", "learner_metrics", "best_tracker", "policy_stream",
+        "return_scaler", "run_directory", "server", "update_stats"},
        service},
       {"learner", {}, with({"learner", "grpcpp", "grpc", "prometheus"}, policy)},
       {"experiments", {}, with({"experiments", "config", "common", "env", "absl", "Eigen"},
