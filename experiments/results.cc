@@ -99,38 +99,38 @@ double MetricDisplay(Metric m, double value) {
 
 namespace {
 
+// The EvalRow field that holds `m`: results.proto names it MetricJsonKey(m),
+// an optional double (ResultsTest.EveryMetricIsAnOptionalDoubleOfEvalRow).
+const google::protobuf::FieldDescriptor* MetricField(Metric m) {
+  return v1::EvalRow::descriptor()->FindFieldByName(MetricJsonKey(m));
+}
+
 // The row's value of `m`, NaN when absent.
 double RowMetric(const v1::EvalRow& r, Metric m) {
-  auto value = [](bool has, double v) { return has ? v : std::nan(""); };
-  switch (m) {
-    case kSr: return value(r.has_success_rate(), r.success_rate());
-    case kCollision: return value(r.has_collision_rate(), r.collision_rate());
-    case kTimeout: return value(r.has_timeout_rate(), r.timeout_rate());
-    case kNt: return value(r.has_navigation_time_s(), r.navigation_time_s());
-    case kPl: return value(r.has_path_length_m(), r.path_length_m());
-    case kItr: return value(r.has_intrusion_time_ratio(), r.intrusion_time_ratio());
-    case kSd: return value(r.has_social_distance_m(), r.social_distance_m());
-    case kReturn: return value(r.has_mean_return(), r.mean_return());
-    case kNumMetrics: break;
-  }
-  return std::nan("");
+  const google::protobuf::Reflection* reflection = r.GetReflection();
+  const google::protobuf::FieldDescriptor* field = MetricField(m);
+  return reflection->HasField(r, field) ? reflection->GetDouble(r, field) : std::nan("");
 }
 
 }  // namespace
 
 void SetEvalMetrics(const env::EvalMetrics& m, v1::EvalRow* row) {
-  // An undefined value (NaN) stays absent.
-  auto set = [](double v, auto setter) {
-    if (std::isfinite(v)) setter(v);
-  };
-  set(m.success_rate, [row](double v) { row->set_success_rate(v); });
-  set(m.collision_rate, [row](double v) { row->set_collision_rate(v); });
-  set(m.timeout_rate, [row](double v) { row->set_timeout_rate(v); });
-  set(m.nav_time, [row](double v) { row->set_navigation_time_s(v); });
-  set(m.path_length, [row](double v) { row->set_path_length_m(v); });
-  set(m.intrusion_ratio, [row](double v) { row->set_intrusion_time_ratio(v); });
-  set(m.social_distance, [row](double v) { row->set_social_distance_m(v); });
-  set(m.mean_return, [row](double v) { row->set_mean_return(v); });
+  std::array<double, kNumMetrics> values{};
+  values[kSr] = m.success_rate;
+  values[kCollision] = m.collision_rate;
+  values[kTimeout] = m.timeout_rate;
+  values[kNt] = m.nav_time;
+  values[kPl] = m.path_length;
+  values[kItr] = m.intrusion_ratio;
+  values[kSd] = m.social_distance;
+  values[kReturn] = m.mean_return;
+  const google::protobuf::Reflection* reflection = row->GetReflection();
+  for (int k = 0; k < kNumMetrics; ++k) {
+    // An undefined value (NaN) stays absent.
+    if (std::isfinite(values[k])) {
+      reflection->SetDouble(row, MetricField(static_cast<Metric>(k)), values[k]);
+    }
+  }
 }
 
 absl::StatusOr<EvalFile> ReadEvalFile(const std::string& path) {

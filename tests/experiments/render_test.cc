@@ -138,6 +138,42 @@ TEST(EpisodeRenderTest, AnimatedAndStaticSvgOfARealEpisode) {
   EXPECT_GE(Count(s, "<polyline"), 6);
 }
 
+TEST(ResultsTest, EveryMetricIsAnOptionalDoubleOfEvalRow) {
+  // eval.json's reader and writer find each metric's field by its JSON key.
+  for (int k = 0; k < kNumMetrics; ++k) {
+    const char* key = MetricJsonKey(static_cast<Metric>(k));
+    const google::protobuf::FieldDescriptor* field =
+        crowdrl::v1::EvalRow::descriptor()->FindFieldByName(key);
+    ASSERT_NE(field, nullptr) << key;
+    EXPECT_EQ(field->type(), google::protobuf::FieldDescriptor::TYPE_DOUBLE) << key;
+    EXPECT_TRUE(field->has_presence()) << key;
+  }
+}
+
+TEST(ResultsTest, WritesEvalRowsLeavingUndefinedMetricsAbsent) {
+  env::EvalMetrics m;
+  m.episodes = 4;
+  m.success_rate = 0.0;
+  m.collision_rate = 0.75;
+  m.timeout_rate = 0.25;
+  m.nav_time = std::nan("");
+  m.path_length = std::nan("");
+  m.intrusion_ratio = 0.5;
+  m.social_distance = 0.3;
+  m.mean_return = -12.5;
+  crowdrl::v1::EvalRow row;
+  SetEvalMetrics(m, &row);
+  EXPECT_TRUE(row.has_success_rate());
+  EXPECT_EQ(row.success_rate(), 0.0);
+  EXPECT_EQ(row.collision_rate(), 0.75);
+  EXPECT_EQ(row.timeout_rate(), 0.25);
+  EXPECT_FALSE(row.has_navigation_time_s());
+  EXPECT_FALSE(row.has_path_length_m());
+  EXPECT_EQ(row.intrusion_time_ratio(), 0.5);
+  EXPECT_EQ(row.social_distance_m(), 0.3);
+  EXPECT_EQ(row.mean_return(), -12.5);
+}
+
 TEST(ResultsTest, ReadsEvalFilesCurvesAndSpreads) {
   const std::string dir = crowdrl::testing::MakeTempDir("results");
   crowdrl::testing::WriteOrDie(
