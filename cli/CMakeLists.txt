@@ -8,6 +8,7 @@ add_executable(crowdrl
   grid_command.cc
   local_run.cc
   output.cc
+  predictor_commands.cc
   process.cc
   sim_commands.cc
   train_commands.cc
@@ -32,7 +33,8 @@ add_custom_target(crowdrl_git_describe
   VERBATIM)
 add_dependencies(crowdrl crowdrl_git_describe)
 target_link_libraries(crowdrl PRIVATE
-  crowdrl_config crowdrl_common crowdrl_env crowdrl_policy crowdrl_learner crowdrl_actor
+  crowdrl_config crowdrl_common crowdrl_env crowdrl_policy crowdrl_predictor crowdrl_learner
+  crowdrl_actor
   crowdrl_experiments
   absl::flags absl::flags_parse absl::flags_usage absl::flags_reflection
   absl::str_format

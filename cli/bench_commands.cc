@@ -28,6 +28,7 @@
 #include "config/config.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
+#include "env/env_batch.h"
 #include "env/robot_policy.h"
 #include "env/seeds.h"
 #include "experiments/results.h"
@@ -35,6 +36,8 @@
 #include "learner/local_trainer.h"
 #include "learner/op_profile.h"
 #include "policy/policy.h"
+#include "predictor/gst_predictor.h"
+#include "predictor/trajectories.h"
 
 namespace crowdrl::cli {
 
@@ -53,26 +56,40 @@ absl::Status RunBenchEnv(const CommandContext& context) {
     return absl::InvalidArgumentError(
         absl::StrCat("--seconds must be in (0, 600], got ", seconds));
   }
-  std::printf("predictor=%s reward=%s, one thread, goal-seeking robot, auto-reset\n\n"
+  const int num_envs = std::max(1, absl::GetFlag(FLAGS_envs));
+  if (num_envs > env::kMaxEnvsPerActor) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--envs must be at most ", env::kMaxEnvsPerActor, ", got ", num_envs));
+  }
+  std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, goal-seeking robot, "
+              "auto-reset\n\n"
               "| humans | steps | seconds | steps/s | episodes |\n|---|---|---|---|---|\n",
-              config.env().predictor().c_str(), config.reward().kind().c_str());
+              config.env().predictor().c_str(), config.reward().kind().c_str(), num_envs);
   for (int humans : counts) {
     v1::RunConfig cell = config;
     cell.mutable_env()->set_human_num(humans);
     CROWDRL_RETURN_IF_ERROR(ValidateRunConfig(cell));
-    env::CrowdEnv env(ToEnvParams(cell.env()), ToRewardParams(cell.reward()));
+    // K envs stepped as one EnvBatch, as an actor does (with gst: one
+    // batched prediction per step for all K).
+    env::EnvBatch envs(num_envs, ToEnvParams(cell.env()), ToRewardParams(cell.reward()));
     env::GoalPolicy policy;
-    int64_t episodes = 0, steps = 0;
-    env.Reset(env::TrainingSeed(0, 1, episodes));
+    std::vector<double> actions(2 * num_envs);
+    int64_t episodes = num_envs, steps = 0;
+    envs.Reset();
     const Clock::time_point start = Clock::now();
     double elapsed = 0.0;
-    // Check the clock every 256 steps; the loop ends after `seconds`.
+    // Check the clock every 256 env steps; the loop ends after `seconds`.
     while (elapsed < seconds) {
-      for (int i = 0; i < 256; ++i) {
-        if (env.done()) env.Reset(env::TrainingSeed(0, 1, ++episodes));
-        env.Step(policy.Act(env));
-        ++steps;
+      for (int i = 0; i < 256; i += num_envs) {
+        for (int e = 0; e < num_envs; ++e) {
+          const Eigen::Vector2d a = policy.Act(envs.env(e));
+          actions[2 * e] = a.x();
+          actions[2 * e + 1] = a.y();
+        }
+        envs.Step(actions.data());
+        steps += num_envs;
       }
+      episodes += static_cast<int64_t>(envs.TakeFinished().size());
       elapsed = SecondsSince(start);
     }
     std::printf("| %d | %lld | %.2f | %.0f | %lld |\n", humans,
@@ -133,6 +150,72 @@ void PrintProfile(const std::string& kind, const learner::OpProfile& p) {
 }
 
 }  // namespace
+
+absl::Status RunBenchPredictor(const CommandContext& context) {
+  const std::string model_path = absl::GetFlag(FLAGS_model);
+  if (model_path.empty()) return absl::InvalidArgumentError("--model: a predictor model file");
+  const double seconds = absl::GetFlag(FLAGS_seconds);
+  if (!(seconds > 0 && seconds <= 600)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--seconds must be in (0, 600], got ", seconds));
+  }
+  CROWDRL_ASSIGN_OR_RETURN(auto loaded, predictor::LoadGstModel(model_path));
+  predictor::GstNet& net = loaded.first;
+  const predictor::GstDims dims = loaded.second.dims;
+  CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
+  std::vector<std::string> extra = {"env.predictor=const_vel"};
+  if (!counts.empty()) extra.push_back(absl::StrCat("env.human_num=", counts[0]));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, extra));
+  // Realistic inputs: windows of a few recorded episodes (ORCA robot).
+  predictor::CollectOptions collect;
+  collect.env = ToEnvParams(config.env());
+  collect.episodes = 10;
+  collect.first_seed = 4000000;
+  CROWDRL_ASSIGN_OR_RETURN(const predictor::TrajectoryData data,
+                           predictor::CollectTrajectories(collect));
+  const std::vector<int64_t> frames = predictor::WindowFrames(data, 0, data.episodes());
+  if (frames.empty()) return absl::InvalidArgumentError("no windows: too few humans seen");
+  std::printf("GST forward (inference: arg-max edges, means) on windows of %d humans, %d "
+              "frames, horizon %d; LibTorch intra-op threads: %d\n\n"
+              "| batch (envs) | humans seen (widest) | ms per call | predictions/s |\n"
+              "|---|---|---|---|\n",
+              data.humans, dims.history, dims.horizon, torch::get_num_threads());
+  for (const int batch : {1, 8, 16}) {
+    // Consecutive frames of one recording stand for the envs of one actor.
+    std::vector<std::vector<int64_t>> batches;
+    for (size_t at = 0; at + batch <= frames.size() && batches.size() < 64; at += batch) {
+      batches.emplace_back(frames.begin() + at, frames.begin() + at + batch);
+    }
+    std::vector<predictor::Windows> windows;
+    double width = 0.0;
+    for (const auto& b : batches) {
+      windows.push_back(predictor::MakeWindows(data, b, dims.history, dims.horizon));
+      width += windows.back().valid.size(2);
+    }
+    c10::InferenceMode inference;
+    int64_t calls = 0;
+    const Clock::time_point start = Clock::now();
+    double elapsed = 0.0;
+    while (elapsed < seconds) {
+      const predictor::Windows& w = windows[calls % windows.size()];
+      (void)net->forward({w.positions, w.valid}, 1.0, /*hard=*/true);
+      ++calls;
+      if (calls % 16 == 0) elapsed = SecondsSince(start);
+    }
+    std::printf("| %d | %.1f | %.3f | %.0f |\n", batch, width / windows.size(),
+                1e3 * elapsed / calls, calls * batch / elapsed);
+    std::fflush(stdout);
+    if (absl::GetFlag(FLAGS_profile) && batch == 8) {
+      PrintProfile("gst: 10 calls of batch 8", learner::ProfileOps([&] {
+                     for (size_t i = 0; i < 10; ++i) {
+                       const predictor::Windows& w = windows[i % windows.size()];
+                       (void)net->forward({w.positions, w.valid}, 1.0, /*hard=*/true);
+                     }
+                   }));
+    }
+  }
+  return absl::OkStatus();
+}
 
 absl::Status RunBenchLearner(const CommandContext& context) {
   const double seconds = absl::GetFlag(FLAGS_seconds);

@@ -39,10 +39,14 @@ absl::Status RunTrain(const CommandContext& context);
 absl::Status RunLearner(const CommandContext& context);
 absl::Status RunActor(const CommandContext& context);
 absl::Status RunBenchTrain(const CommandContext& context);
+absl::Status RunBenchPredictor(const CommandContext& context);
 absl::Status RunGrid(const CommandContext& context);
 absl::Status RunReport(const CommandContext& context);
 absl::Status RunRenderEpisode(const CommandContext& context);
 absl::Status RunRenderRisk(const CommandContext& context);
+absl::Status RunPredictorCollect(const CommandContext& context);
+absl::Status RunPredictorTrain(const CommandContext& context);
+absl::Status RunPredictorEval(const CommandContext& context);
 
 }  // namespace crowdrl::cli
 

@@ -15,7 +15,7 @@ ABSL_FLAG(std::string, config, "",
           "embedded default fills what it leaves out.");
 ABSL_FLAG(uint32_t, seed, 0,
           "Episode seed: the value passed to np.random.seed at reset "
-          "(CrowdNav++ test case k is 1425 + k).");
+          "(CrowdNav++ test case k is 1425 + k); predictor train: the training seed.");
 ABSL_FLAG(std::vector<std::string>, humans, {},
           "Number of humans (env.human_num); eval and bench take a comma "
           "list, e.g. 10,20,30. Empty: from the config.");
@@ -25,7 +25,8 @@ ABSL_FLAG(std::string, robot_policy, "",
 ABSL_FLAG(std::string, out, "",
           "Output file; empty writes to standard output (eval: the table "
           "always goes to standard output, --out adds JSON).");
-ABSL_FLAG(std::string, input, "", "Input CSV file.");
+ABSL_FLAG(std::string, input, "",
+          "Input file: sim orca's CSV; predictor train's trajectory file (predictor collect).");
 ABSL_FLAG(int32_t, cases, 0, "Test episodes (eval.cases); 0: from the config.");
 ABSL_FLAG(int64_t, first_seed, -1,
           "Seed of evaluation case 0 (eval.first_seed): 1425 = the test cases, 425 = "
@@ -59,14 +60,15 @@ ABSL_FLAG(std::string, run_dir, "",
           "Run directory (config, curves.csv, checkpoints/, logs/, results). "
           "train: empty = runs/train-<UTC time>.");
 ABSL_FLAG(bool, resume, false,
-          "Continue the run in --run_dir from its newest checkpoint (counters, "
-          "weights, optimizer); starts fresh when it has none.");
+          "Continue the run in --run_dir (predictor train: --out) from its newest checkpoint "
+          "(counters, weights, optimizer); starts fresh when it has none.");
 ABSL_FLAG(std::string, listen, "127.0.0.1:50051",
           "HOST:PORT the learner listens on (port 0 picks a free one); "
           "0.0.0.0:PORT accepts other machines.");
 ABSL_FLAG(std::string, learner, "127.0.0.1:50051", "HOST:PORT of the learner.");
 ABSL_FLAG(int32_t, envs, 0,
-          "Envs this actor runs (K); 0 = the run's distributed.envs_per_actor.");
+          "Envs this actor runs (K); 0 = the run's distributed.envs_per_actor. bench env: envs "
+          "stepped as one batch (0 = 1).");
 ABSL_FLAG(int64_t, parent_pid, 0,
           "actor: exit as on SIGTERM when process PARENT_PID, which must be this "
           "process's parent, exits (crowdrl train passes its own pid, so a killed train "
@@ -80,7 +82,8 @@ ABSL_FLAG(bool, eval_untrained, false,
 ABSL_FLAG(std::vector<std::string>, modes, std::vector<std::string>({"sync", "async"}),
           "Comma list of distributed.mode values to benchmark.");
 ABSL_FLAG(int64_t, steps, 0,
-          "Env-step budget per measurement (ppo.total_env_steps); 0 = 48000.");
+          "bench train: env-step budget per measurement (ppo.total_env_steps); 0 = 48000. "
+          "predictor train: optimizer steps; 0 = 20000.");
 
 ABSL_FLAG(std::string, tls_cert, "",
           "PEM certificate chain of this process: the learner's server "
@@ -150,3 +153,7 @@ absl::StatusOr<std::vector<int>> HumanCounts() {
 }
 
 }  // namespace crowdrl::cli
+ABSL_FLAG(int32_t, episodes, 500,
+          "predictor collect / eval: episodes to record (seeds --first_seed + k).");
+ABSL_FLAG(std::string, model, "", "predictor eval: a predictor model file (predictor train's gst.pt).");
+ABSL_FLAG(int32_t, history, 8, "predictor train: observed frames per human the model reads (T).");

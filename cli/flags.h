@@ -54,5 +54,8 @@ ABSL_DECLARE_FLAG(int32_t, render_episodes);
 ABSL_DECLARE_FLAG(bool, animate);
 ABSL_DECLARE_FLAG(int32_t, step);
 ABSL_DECLARE_FLAG(std::vector<std::string>, sigmas);
+ABSL_DECLARE_FLAG(int32_t, episodes);
+ABSL_DECLARE_FLAG(std::string, model);
+ABSL_DECLARE_FLAG(int32_t, history);
 
 #endif  // CROWDRL_CLI_FLAGS_H_

@@ -21,6 +21,7 @@
 #include "cli/commands.h"
 #include "cli/version.h"
 #include "policy/allocator.h"
+#include "predictor/gst_predictor.h"
 
 namespace crowdrl::cli {
 namespace {
@@ -73,14 +74,20 @@ const std::vector<Command>& Commands() {
         "out", "config"},
        RunEval},
       {{"bench", "env"},
-       "Env steps per second on one thread (goal-seeking robot, auto-reset).",
-       {"humans", "predictor", "seconds", "config"},
+       "Env steps per second on one thread (goal-seeking robot, auto-reset), "
+       "--envs envs stepped as one batch.",
+       {"humans", "predictor", "envs", "seconds", "config"},
        RunBenchEnv},
       {{"bench", "learner"},
        "PPO update time and samples/s, and batched inference actions/s, per "
        "policy kind.",
        {"policies", "seconds", "profile", "config"},
        RunBenchLearner},
+      {{"bench", "predictor"},
+       "GST predictor inference time per batched call (1, 8, 16 envs) on "
+       "recorded windows; --profile adds the op table.",
+       {"model", "humans", "seconds", "profile", "config"},
+       RunBenchPredictor},
       {{"bench", "train"},
        "End-to-end env steps/s of a local run (learner + --actors actors) per "
        "distributed mode.",
@@ -107,6 +114,21 @@ const std::vector<Command>& Commands() {
        "panel per --sigmas value, as SVG.",
        {"seed", "humans", "step", "sigmas", "out", "config"},
        RunRenderRisk},
+      {{"predictor", "collect"},
+       "Record seeded crowd trajectories (positions, visibility, tracks) as a "
+       "scripted robot sees them, for predictor train.",
+       {"out", "episodes", "first_seed", "humans", "robot_policy", "config"},
+       RunPredictorCollect},
+      {{"predictor", "train"},
+       "Train the GST trajectory predictor on a collected file; progress, "
+       "checkpoints, resumable; writes OUT/gst.pt.",
+       {"input", "out", "steps", "history", "seed", "resume"},
+       RunPredictorTrain},
+      {{"predictor", "eval"},
+       "ADE and FDE of a predictor model on held-out seeds, beside const_vel "
+       "and truth; a table, --out adds JSON.",
+       {"model", "episodes", "first_seed", "humans", "robot_policy", "out", "config"},
+       RunPredictorEval},
       {{"config"},
        "Print the effective config (default < --config < --set) as text "
        "format; --describe_policy prints the network instead.",
@@ -281,5 +303,6 @@ int Main(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   crowdrl::policy::TuneAllocatorForTorch();
+  crowdrl::predictor::RegisterGstPredictorLoader();
   return crowdrl::cli::Main(argc, argv);
 }

@@ -11,7 +11,9 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "common/status_macros.h"
+#include "config/env_params.h"
 #include "env/seeds.h"
+#include "env/trajectory_predictor.h"
 #include "google/protobuf/descriptor.h"
 #include "google/protobuf/io/tokenizer.h"
 #include "google/protobuf/text_format.h"
@@ -219,7 +221,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
            e.goal_change_period());
   }
   v.InRange("env.goal_change_chance", e.goal_change_chance(), 0, 1);
-  v.OneOf("env.predictor", e.predictor(), {"none", "const_vel", "truth"});
+  v.OneOf("env.predictor", e.predictor(), {"none", "const_vel", "truth", "gst"});
   v.InRange("env.predict_steps", e.predict_steps(), 1, 20);
   v.PositiveAtMost("env.arena_size", e.arena_size(), kMaxLength);
   v.Rule(e.min_start_goal_dist() >= 0 &&
@@ -365,7 +367,11 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.FromFieldUpTo("distributed.reconnect_max_s", d.reconnect_max_s(),
                   "distributed.reconnect_initial_s", d.reconnect_initial_s(), kMaxSeconds);
   v.PositiveAtMost("distributed.rpc_timeout_s", d.rpc_timeout_s(), kMaxSeconds);
-  return v.status();
+  CROWDRL_RETURN_IF_ERROR(v.status());
+  // Last, when everything else holds: a gst model is loaded (once per
+  // process) and checked against the env it will serve.
+  if (e.predictor() == "gst") return env::PredictorFor(ToEnvParams(e)).status();
+  return absl::OkStatus();
 }
 
 absl::StatusOr<v1::RunConfig> LoadRunConfig(

@@ -14,8 +14,10 @@ env::EnvParams ToEnvParams(const v1::EnvConfig& c) {
   p.goal_change_chance = c.goal_change_chance();
   p.predictor = c.predictor() == "none"    ? env::Predictor::kNone
                 : c.predictor() == "truth" ? env::Predictor::kTruth
+                : c.predictor() == "gst"   ? env::Predictor::kGst
                                            : env::Predictor::kConstVel;
   p.predict_steps = c.predict_steps();
+  p.predictor_model = c.predictor_model();
   p.arena_size = c.arena_size();
   p.min_start_goal_dist = c.min_start_goal_dist();
   p.circle_radius = c.circle_radius();

@@ -9,7 +9,8 @@ add_library(crowdrl_env
   reward.cc
   rng.cc
   robot_policy.cc
-  seeds.cc)
+  seeds.cc
+  trajectory_predictor.cc)
 add_library(crowdrl::env ALIAS crowdrl_env)
 target_include_directories(crowdrl_env PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_env

@@ -39,6 +39,16 @@ CrowdEnv::CrowdEnv(const EnvParams& params, const RewardParams& reward)
       1, static_cast<int>(
              std::lround(params_.goal_change_period / params_.time_step)));
   observation_.assign(ObservationSize(params_), 0.0f);
+  history_steps_ = params_.history_steps;
+  if (params_.predictor == Predictor::kGst) {
+    absl::StatusOr<TrajectoryPredictorPtr> model = PredictorFor(params_);
+    CROWDRL_CHECK(model.ok(), std::string(model.status().message()).c_str());
+    predictor_ = *std::move(model);
+    history_steps_ = predictor_->history_steps();
+    predict_scratch_.assign(static_cast<size_t>(params_.human_num) * params_.predict_steps * 2,
+                            0.0f);
+  }
+  CROWDRL_CHECK(history_steps_ >= 1, "history_steps must be >= 1");
 }
 
 float CrowdEnv::OrcaRadius(double radius) const {
@@ -141,6 +151,11 @@ void CrowdEnv::Reset(uint32_t seed) {
   predictions_.assign(params_.predictor == Predictor::kNone ? 0 : h * k,
                       Eigen::Vector2d::Zero());
   truth_future_.assign(h * k, Eigen::Vector2d::Zero());
+  history_pos_.assign(static_cast<size_t>(history_steps_) * h * 2, 0.0f);
+  history_valid_.assign(static_cast<size_t>(history_steps_) * h, 0);
+  track_broken_.assign(h, 0);
+  tracks_.assign(h, 0);
+  awaiting_predictions_ = false;
   potential_ = (robot_.goal - robot_.position).norm();
 
   episode_ = EpisodeSummary{};
@@ -225,13 +240,12 @@ void CrowdEnv::BuildObservation(bool reset) {
   const double dt = params_.time_step;
 
   // Visibility: 360 degree field of view, surface distance <= sensor range.
-  int num_visible = 0;
   for (int i = 0; i < n; ++i) {
     const double dist = (humans_[i].position - robot_.position).norm();
     visible_[i] = dist <= params_.robot.sensor_range + humans_[i].radius +
                               robot_.radius;
-    num_visible += visible_[i];
   }
+  PushHistoryFrame();
 
   // Predictions use the belief velocity of the previous observation
   // (const_vel) or the true crowd rolled forward (truth); the belief is
@@ -249,6 +263,13 @@ void CrowdEnv::BuildObservation(bool reset) {
                           params_.intrusion_metrics;
   if (need_truth) RollOutTruth(&truth_future_);
   if (params_.predictor == Predictor::kTruth) predictions_ = truth_future_;
+  if (params_.predictor == Predictor::kGst) {
+    // Until the model answers, a pending slot holds the current position.
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < steps; ++k) predictions_[i * steps + k] = humans_[i].position;
+    }
+    awaiting_predictions_ = true;
+  }
 
   for (int i = 0; i < n; ++i) {
     BeliefState& b = belief_[i];
@@ -261,6 +282,72 @@ void CrowdEnv::BuildObservation(bool reset) {
       b.position += b.velocity * dt;
     }
   }
+
+  WriteObservation();
+  if (awaiting_predictions_ && !defer_predictions_) {
+    predictor_->Predict(1, h, history_pos_.data(), history_valid_.data(),
+                        predict_scratch_.data());
+    SetPredictions(predict_scratch_.data());
+  }
+}
+
+void CrowdEnv::PushHistoryFrame() {
+  const int h = params_.human_num;
+  const size_t frame = static_cast<size_t>(h);
+  // Oldest frame out, the rest one place earlier.
+  std::copy(history_pos_.begin() + 2 * frame, history_pos_.end(), history_pos_.begin());
+  std::copy(history_valid_.begin() + frame, history_valid_.end(), history_valid_.begin());
+  float* pos = history_pos_.data() + (history_steps_ - 1) * 2 * frame;
+  uint8_t* valid = history_valid_.data() + (history_steps_ - 1) * frame;
+  for (int i = 0; i < h; ++i) {
+    if (track_broken_[i]) {  // a respawned human: its past is someone else's
+      for (int t = 0; t < history_steps_ - 1; ++t) history_valid_[t * frame + i] = 0;
+      track_broken_[i] = 0;
+      tracks_[i] += 1;
+    }
+    pos[2 * i] = static_cast<float>(humans_[i].position.x());
+    pos[2 * i + 1] = static_cast<float>(humans_[i].position.y());
+    valid[i] = visible_[i];
+  }
+}
+
+void CrowdEnv::SetPredictions(const float* absolute) {
+  CROWDRL_CHECK(params_.predictor == Predictor::kGst,
+                "SetPredictions needs env.predictor gst");
+  const int n = static_cast<int>(humans_.size());
+  const int steps = params_.predict_steps;
+  for (int i = 0; i < n; ++i) {
+    if (!visible_[i]) continue;
+    for (int k = 0; k < steps; ++k) {
+      const float* p = absolute + 2 * (i * steps + k);
+      predictions_[i * steps + k] = {static_cast<double>(p[0]), static_cast<double>(p[1])};
+    }
+  }
+  awaiting_predictions_ = false;
+  // Only the predicted numbers of each slot: the rest of the observation is
+  // the state at observation time (respawns after it have moved humans).
+  const int slot = SlotSize(params_);
+  const int h = params_.human_num;
+  float* slots = observation_.data() + kRobotNodeSize + kRobotVelSize;
+  for (size_t s = 0; s < order_.size() && static_cast<int>(s) < h; ++s) {
+    WritePredictedSlot(order_[s], slots + s * slot);
+  }
+}
+
+void CrowdEnv::WritePredictedSlot(int i, float* dst) const {
+  const int steps = params_.predict_steps;
+  for (int k = 0; k < steps; ++k) {
+    const Eigen::Vector2d p = predictions_[i * steps + k] - robot_.position;
+    dst[2 + 2 * k] = static_cast<float>(p.x());
+    dst[3 + 2 * k] = static_cast<float>(p.y());
+  }
+}
+
+void CrowdEnv::WriteObservation() {
+  const int n = static_cast<int>(humans_.size());
+  const int h = params_.human_num;
+  int num_visible = 0;
+  for (int i = 0; i < n; ++i) num_visible += visible_[i];
 
   // Write the flat observation.
   float* out = observation_.data();
@@ -291,12 +378,7 @@ void CrowdEnv::BuildObservation(bool reset) {
     const Eigen::Vector2d rel = humans_[i].position - robot_.position;
     dst[0] = static_cast<float>(rel.x());
     dst[1] = static_cast<float>(rel.y());
-    if (params_.predictor == Predictor::kNone) continue;
-    for (int k = 0; k < steps; ++k) {
-      const Eigen::Vector2d p = predictions_[i * steps + k] - robot_.position;
-      dst[2 + 2 * k] = static_cast<float>(p.x());
-      dst[3 + 2 * k] = static_cast<float>(p.y());
-    }
+    if (params_.predictor != Predictor::kNone) WritePredictedSlot(i, dst);
   }
   float* mask = slots + h * slot;
   for (int s = 0; s < h; ++s) mask[s] = s < num_visible ? 1.0f : 0.0f;
@@ -349,6 +431,8 @@ void CrowdEnv::ChangeGoalsRandomly() {
 
 StepResult CrowdEnv::Step(const Eigen::Vector2d& raw_action) {
   CROWDRL_CHECK(!done_, "Step() after the episode ended; call Reset()");
+  CROWDRL_CHECK(!awaiting_predictions_,
+                "Step() before SetPredictions() of a deferred gst observation");
   const int n = static_cast<int>(humans_.size());
   const double dt = params_.time_step;
 
@@ -441,6 +525,7 @@ StepResult CrowdEnv::Step(const Eigen::Vector2d& raw_action) {
     for (int i = 0; i < n; ++i) {
       if ((humans_[i].goal - humans_[i].position).norm() < humans_[i].radius) {
         humans_[i] = SpawnHuman(i);
+        track_broken_[i] = 1;
       }
     }
   }

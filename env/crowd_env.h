@@ -16,7 +16,7 @@
 //   [7, 9)    robot velocity: vx, vy                              (m/s)
 //   [9, 9+H*S) H = human_num slots of S floats, sorted by current distance:
 //             S = 2 (predictor none): current position relative to the robot;
-//             S = 2(K+1) (const_vel, truth): current then K predicted
+//             S = 2(K+1) (const_vel, truth, gst): current then K predicted
 //             positions, each relative to the robot's current position (m).
 //             Invisible or absent humans are written as 15 in every number.
 //   [9+H*S, 9+H*S+H) visibility mask per slot (1 visible, 0 not); visible
@@ -33,6 +33,7 @@
 #include "env/params.h"
 #include "env/reward.h"
 #include "env/rng.h"
+#include "env/trajectory_predictor.h"
 
 namespace crowdrl::env {
 
@@ -89,6 +90,8 @@ class CrowdEnv {
     std::vector<float> radii;    // ORCA radius of every human when built
   };
 
+  // With predictor kGst the model is PredictorFor(params), which must
+  // succeed (callers check it first; config validation does).
   CrowdEnv(const EnvParams& params, const RewardParams& reward);
 
   static int SlotSize(const EnvParams& params);
@@ -109,6 +112,28 @@ class CrowdEnv {
   // Predicted absolute positions at the last observation: [human][k-1], for
   // visible humans (others unset); empty for predictor none.
   const std::vector<Eigen::Vector2d>& predictions() const { return predictions_; }
+  // The ground-truth future of every human ([human][k-1], absolute) at the
+  // last observation; filled with predictor truth or env.intrusion_metrics.
+  const std::vector<Eigen::Vector2d>& truth_future() const { return truth_future_; }
+
+  // The last history_steps() observations, oldest first, in the layout of
+  // env/trajectory_predictor.h: positions [T][H][2] (m, absolute), valid
+  // [T][H] (seen then, on the human's current track).
+  int history_steps() const { return history_steps_; }
+  const std::vector<float>& history_positions() const { return history_pos_; }
+  const std::vector<uint8_t>& history_valid() const { return history_valid_; }
+  // Track id of each human at the newest frame: 0 at reset, +1 at each
+  // respawn (a new person in the same slot).
+  const std::vector<int32_t>& tracks() const { return tracks_; }
+
+  // Predictor kGst. By default every observation calls the model for this
+  // env alone. With deferred predictions (EnvBatch: one batched call for all
+  // its envs) an observation leaves its predicted slots pending until
+  // SetPredictions; Step() refuses to run while they are.
+  void set_defer_predictions(bool defer) { defer_predictions_ = defer; }
+  bool awaiting_predictions() const { return awaiting_predictions_; }
+  // `absolute` [H][K][2]: predicted positions (m); read for visible humans.
+  void SetPredictions(const float* absolute);
   double time() const { return time_; }  // s, sim time
   int step_count() const { return step_count_; }
   bool done() const { return done_; }
@@ -142,6 +167,12 @@ class CrowdEnv {
   void ComputeOrcaVelocities();
   void RollOutTruth(std::vector<Eigen::Vector2d>* future);
   void BuildObservation(bool reset);
+  // Shifts the history one frame and appends the current one.
+  void PushHistoryFrame();
+  // The flat observation from the current state and predictions_.
+  void WriteObservation();
+  // The K predicted positions of human i into its slot `dst`.
+  void WritePredictedSlot(int i, float* dst) const;
   // Earliest k with a position in `future` (visible humans) within
   // pred_radius of the robot; *min_dist gets the closest such distance.
   int FirstIntrusion(const std::vector<Eigen::Vector2d>& future,
@@ -170,6 +201,16 @@ class CrowdEnv {
   // Speeds and centre distances of the humans the risk field sees this step.
   std::vector<double> risk_speeds_, risk_distances_;
   std::vector<float> observation_;
+
+  TrajectoryPredictorPtr predictor_;  // kGst only
+  bool defer_predictions_ = false;
+  bool awaiting_predictions_ = false;
+  std::vector<float> predict_scratch_;  // [H][K][2]
+  int history_steps_ = 0;
+  std::vector<float> history_pos_;       // [T][H][2]
+  std::vector<uint8_t> history_valid_;   // [T][H]
+  std::vector<uint8_t> track_broken_;    // respawned since the last frame
+  std::vector<int32_t> tracks_;
 
   double time_ = 0.0;
   int step_count_ = 0;

@@ -2,6 +2,9 @@
 // runs. Observations are one contiguous [K, ObservationSize] float buffer.
 // Episode seeds come from a pure function of (env index, episode counter),
 // so the same function gives byte-identical observations and rewards.
+// With env.predictor gst the envs defer their predictions and the batch asks
+// the model once per Reset()/Step() for all of them (the same numbers as one
+// call per env, up to the model's float arithmetic in a larger batch).
 #ifndef CROWDRL_ENV_ENV_BATCH_H_
 #define CROWDRL_ENV_ENV_BATCH_H_
 
@@ -42,6 +45,10 @@ class EnvBatch {
 
  private:
   void ResetEnv(int i);
+  // One batched model call for every env awaiting predictions, then their
+  // observation rows.
+  void PredictPending();
+  void CopyObservation(int i);
 
   SeedFn seed_fn_;
   int obs_size_;
@@ -52,6 +59,11 @@ class EnvBatch {
   std::vector<uint8_t> dones_;
   std::vector<StepResult> results_;
   std::vector<EpisodeSummary> finished_;
+  TrajectoryPredictorPtr predictor_;     // gst only
+  std::vector<int> pending_;             // envs awaiting predictions
+  std::vector<float> batch_positions_;   // [B][T][H][2]
+  std::vector<uint8_t> batch_valid_;     // [B][T][H]
+  std::vector<float> batch_predictions_;  // [B][H][K][2]
 };
 
 }  // namespace crowdrl::env

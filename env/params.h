@@ -6,10 +6,11 @@
 #define CROWDRL_ENV_PARAMS_H_
 
 #include <cmath>
+#include <string>
 
 namespace crowdrl::env {
 
-enum class Predictor { kNone, kConstVel, kTruth };
+enum class Predictor { kNone, kConstVel, kTruth, kGst };
 enum class RewardKind { kCrowdNav, kTgrf, kAdaptive };
 enum class AdaptivePredMode { kEquation, kCrowdNav };
 
@@ -42,6 +43,10 @@ struct EnvParams {
   double goal_change_chance = 0.5;
   Predictor predictor = Predictor::kConstVel;
   int predict_steps = 5;
+  // kGst: the trained model (env/trajectory_predictor.h); its history length
+  // replaces history_steps.
+  std::string predictor_model;
+  int history_steps = 8;  // observed frames kept per human (CrowdEnv::history())
   double arena_size = 6.0;            // m
   double min_start_goal_dist = 8.0;   // m
   double circle_radius = 6.0 * std::sqrt(2.0);  // m

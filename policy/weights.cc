@@ -17,9 +17,18 @@ std::string Shape(const torch::Tensor& t) {
 }  // namespace
 
 void WriteWeights(torch::serialize::OutputArchive& archive, ActorCritic& net) {
+  WriteModuleWeights(archive, *net);
+}
+
+absl::Status ReadWeights(const std::string& source, torch::serialize::InputArchive& archive,
+                         ActorCritic& net) {
+  return ReadModuleWeights(source, archive, *net);
+}
+
+void WriteModuleWeights(torch::serialize::OutputArchive& archive, torch::nn::Module& net) {
   c10::List<std::string> names;
   c10::List<at::Tensor> tensors;
-  for (const auto& item : net->named_parameters()) {
+  for (const auto& item : net.named_parameters()) {
     names.push_back(item.key());
     tensors.push_back(item.value().detach());
   }
@@ -27,8 +36,8 @@ void WriteWeights(torch::serialize::OutputArchive& archive, ActorCritic& net) {
   archive.write("params", c10::IValue(tensors));
 }
 
-absl::Status ReadWeights(const std::string& source, torch::serialize::InputArchive& archive,
-                         ActorCritic& net) {
+absl::Status ReadModuleWeights(const std::string& source,
+                               torch::serialize::InputArchive& archive, torch::nn::Module& net) {
   c10::IValue names_value, tensors_value;
   if (!archive.try_read("param_names", names_value) ||
       !archive.try_read("params", tensors_value) || !names_value.isList() ||
@@ -44,7 +53,7 @@ absl::Status ReadWeights(const std::string& source, torch::serialize::InputArchi
     }
     stored_by_name[names.get(i).toStringRef()] = tensors.get(i);
   }
-  const auto params = net->named_parameters();
+  const auto params = net.named_parameters();
   if (stored_by_name.size() != params.size()) {
     return absl::InvalidArgumentError(absl::StrCat(
         source, " holds ", stored_by_name.size(), " parameters, the network has ",

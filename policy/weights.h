@@ -15,6 +15,11 @@
 
 namespace crowdrl::policy {
 
+// Any module's parameters, the same way (the trajectory predictor uses it).
+void WriteModuleWeights(torch::serialize::OutputArchive& archive, torch::nn::Module& net);
+absl::Status ReadModuleWeights(const std::string& source,
+                               torch::serialize::InputArchive& archive, torch::nn::Module& net);
+
 // Adds "param_names" and "params" to the archive.
 void WriteWeights(torch::serialize::OutputArchive& archive, ActorCritic& net);
 // Reads them back into `net`. `source` names the origin in errors.

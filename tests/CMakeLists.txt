@@ -32,7 +32,7 @@ crowdrl_test(test_util_test unit SOURCES test_util_test.cc)
 crowdrl_test(include_rules_test unit SOURCES include_rules_test.cc)
 crowdrl_test(env_test unit
   SOURCES env/rng_test.cc env/orca_test.cc env/reward_test.cc env/crowd_env_test.cc
-          env/env_batch_test.cc env/evaluate_test.cc
+          env/env_batch_test.cc env/evaluate_test.cc env/trajectory_predictor_test.cc
   LIBS crowdrl_env crowdrl_common)
 crowdrl_test(actor_test unit
   SOURCES actor/chunk_outbox_test.cc actor/weights_mailbox_test.cc
