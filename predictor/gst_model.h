@@ -59,9 +59,14 @@ class GstNetImpl : public torch::nn::Module {
   // deterministic inference mode). Training: hard = false, tau > 0.
   GstOutput forward(const GstInput& input, double tau, bool hard);
   const GstDims& dims() const { return dims_; }
+  // Inference (hard) normally attends over the E picked keys only; dense
+  // runs the training path's masked softmax over all keys with one-hot
+  // picks instead (the same function; for tests).
+  void set_dense_inference(bool dense) { dense_inference_ = dense; }
 
  private:
   GstDims dims_;
+  bool dense_inference_ = false;
   torch::nn::Linear edge_neighbor_{nullptr}, edge_target_{nullptr}, edge_rel_{nullptr};
   torch::nn::LayerNorm edge_norm_{nullptr};
   torch::nn::Linear edge_logits_{nullptr};
@@ -74,6 +79,15 @@ class GstNetImpl : public torch::nn::Module {
   torch::nn::Linear readout_{nullptr};
 };
 TORCH_MODULE(GstNet);
+
+// LayerNorm over the last dimension of a_i + b_j for every pair (i, j):
+// a [..., I, n], b [..., J, n] -> [..., I, J, n], the same numbers as
+// torch::layer_norm(a.unsqueeze(-2) + b.unsqueeze(-3), {n}, weight, bias)
+// without normalising each of the I*J rows on its own (the edge selector's
+// largest cost at inference).
+torch::Tensor SeparableLayerNorm(const torch::Tensor& a, const torch::Tensor& b,
+                                 const torch::Tensor& weight, const torch::Tensor& bias,
+                                 double eps = 1e-5);
 
 // Negative log-likelihood of `target` displacements [B, K, H, 2] under the
 // output's Gaussians, averaged over the entries where mask [B, K, H] is 1

@@ -269,6 +269,7 @@ absl::StatusOr<TrainResult> TrainGst(const TrainOptions& o) {
     }
     nll_sum = 0.0;
     nll_count = 0;
+    if (o.stop_after > 0 && step >= o.stop_after) break;
   }
   TrainResult result;
   result.steps = step;

@@ -38,6 +38,9 @@ struct TrainOptions {
   int max_eval_windows = 2000;
   uint64_t seed = 1;
   bool resume = false;
+  // > 0: end after this step (at an evaluation, so checkpointed), as an
+  // interruption would; --resume with the same options continues the run.
+  int64_t stop_after = 0;
   // One line per evaluation (and at the end).
   std::function<void(const std::string&)> progress;
 };

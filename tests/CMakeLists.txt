@@ -47,7 +47,7 @@ crowdrl_test(config_test unit
   LIBS crowdrl_config)
 crowdrl_test(configs_conformance_test unit
   SOURCES configs_conformance_test.cc
-  LIBS crowdrl_config crowdrl_env crowdrl_common)
+  LIBS crowdrl_config crowdrl_env crowdrl_predictor crowdrl_common)
 crowdrl_test(hub_test unit
   SOURCES learner/hub_test.cc
   LIBS crowdrl_learner_service crowdrl_config crowdrl_env crowdrl_common)
@@ -63,6 +63,9 @@ crowdrl_test(learner_test unit
           policy/blas_guard_test.cc learner/ppo_test.cc
           learner/checkpoint_test.cc learner/batch_assembler_test.cc
   LIBS crowdrl_learner crowdrl_policy crowdrl_common)
+crowdrl_test(predictor_test unit
+  SOURCES predictor/gst_test.cc
+  LIBS crowdrl_predictor crowdrl_config crowdrl_env crowdrl_common)
 crowdrl_test(learning_test slow
   SOURCES learner/learning_test.cc
   LIBS crowdrl_learner crowdrl_policy crowdrl_env crowdrl_common)
@@ -82,6 +85,10 @@ crowdrl_test(training_options_test integration
   SOURCES integration/training_options_test.cc
   LIBS absl::strings)
 add_dependencies(training_options_test crowdrl)
+crowdrl_test(predictor_cli_test integration
+  SOURCES integration/predictor_cli_test.cc
+  LIBS absl::strings)
+add_dependencies(predictor_cli_test crowdrl)
 crowdrl_test(equivalence_test integration
   SOURCES integration/equivalence_test.cc
   LIBS crowdrl_learner crowdrl_common absl::strings)

@@ -10,10 +10,24 @@
 #include "env/crowd_env.h"
 #include "env/robot_policy.h"
 #include "gtest/gtest.h"
+#include "predictor/gst_predictor.h"
 #include "tests/test_util.h"
 
 namespace crowdrl {
 namespace {
+
+// The gst rows name the shipped model relative to the repository, as a user
+// runs them: run from there, with the predictor's loader installed as
+// crowdrl's main does.
+class FromTheRepository : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    std::filesystem::current_path(testing::SourcePath("."));
+    predictor::RegisterGstPredictorLoader();
+  }
+};
+const auto* const kFromTheRepository =
+    ::testing::AddGlobalTestEnvironment(new FromTheRepository());
 
 std::vector<std::string> ShippedConfigs() {
   std::vector<std::string> out;

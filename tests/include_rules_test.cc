@@ -63,6 +63,8 @@ std::vector<Rule> Rules() {
         "return_scaler", "run_directory", "server", "update_stats"},
        service},
       {"learner", {}, with({"learner", "grpcpp", "grpc", "prometheus"}, policy)},
+      // The GST predictor: torch, the env seam, the policy's weight files.
+      {"predictor", {}, with({"predictor"}, policy)},
       {"experiments", {}, with({"experiments", "config", "common", "env", "absl", "Eigen"},
                                proto)},
       {"bench", {}, with({"benchmark"}, env)},
@@ -115,7 +117,8 @@ TEST(IncludeRulesTest, EveryFolderIncludesOnlyWhatItsLayerAllows) {
   std::vector<std::string> violations;
   int checked = 0;
   for (const std::string folder :
-       {"env", "common", "config", "policy", "actor", "learner", "experiments", "bench"}) {
+       {"env", "common", "config", "policy", "predictor", "actor", "learner", "experiments",
+        "bench"}) {
     for (const auto& entry :
          std::filesystem::recursive_directory_iterator(SourcePath(folder))) {
       if (!entry.is_regular_file() || !IsSource(entry.path())) continue;
@@ -146,7 +149,8 @@ TEST(IncludeRulesTest, TheRulesForbidWhatTheyMustForbid) {
     return RuleFor(rules, folder, file)->allowed.count(top) > 0;
   };
   for (const std::string folder :
-       {"env", "common", "config", "policy", "actor", "learner", "experiments", "bench"}) {
+       {"env", "common", "config", "policy", "predictor", "actor", "learner", "experiments",
+        "bench"}) {
     EXPECT_FALSE(allows(folder, "x.cc", "cli")) << folder;
     EXPECT_FALSE(allows(folder, "x.cc", "tests")) << folder;
   }

@@ -41,6 +41,8 @@ RUN apt-get update -qq \
  && mkdir -p /runs && chown crowdrl:crowdrl /runs
 COPY --from=builder /usr/local/bin/crowdrl /usr/local/bin/crowdrl
 COPY configs/ /etc/crowdrl/configs/
+# The shipped policies and the GST predictor (env.predictor_model=/etc/crowdrl/models/predictor/gst.pt).
+COPY models/ /etc/crowdrl/models/
 USER 10001:10001
 WORKDIR /runs
 # 50051: the learner's gRPC; 9400: learner metrics; 9401: actor metrics.
