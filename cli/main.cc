@@ -144,8 +144,10 @@ void PrintOverview() {
   std::printf(
       "crowdrl: crowd-navigation RL with CrowdNav++-faithful simulation.\n\n"
       "Usage: crowdrl <command> [flags]\n\nCommands:\n");
+  size_t width = 0;
+  for (const Command& c : Commands()) width = std::max(width, CommandName(c).size());
   for (const Command& c : Commands()) {
-    std::printf("  %-14s %s\n", CommandName(c).c_str(), c.summary);
+    std::printf("  %-*s  %s\n", static_cast<int>(width), CommandName(c).c_str(), c.summary);
   }
   std::printf(
       "\nEvery command takes --config=FILE and --set path.to.field=value "

@@ -5,5 +5,5 @@ add_library(crowdrl_predictor gst_model.cc gst_predictor.cc trajectories.cc trai
 add_library(crowdrl::predictor ALIAS crowdrl_predictor)
 target_include_directories(crowdrl_predictor PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_predictor
-  PUBLIC torch crowdrl_env crowdrl_policy absl::status absl::statusor absl::strings
+  PUBLIC torch crowdrl_env crowdrl_policy crowdrl_common absl::status absl::statusor absl::strings
   PRIVATE crowdrl_warnings)

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/files.h"
 #include "policy/weights.h"
 
 namespace crowdrl::predictor {
@@ -29,6 +31,17 @@ constexpr int kMaxDim = 4096;
 
 }  // namespace
 
+absl::Status SaveArchive(torch::serialize::OutputArchive& archive, const std::string& path) {
+  std::ostringstream bytes;
+  try {
+    archive.save_to(bytes);
+  } catch (const c10::Error& e) {
+    return absl::InternalError(
+        absl::StrCat("cannot serialize ", path, ": ", e.what_without_backtrace()));
+  }
+  return WriteFileAtomically(path, bytes.str());
+}
+
 absl::Status SaveGstModel(const std::string& path, GstNet& net, const GstModelInfo& info) {
   torch::serialize::OutputArchive archive;
   archive.write("format", c10::IValue(std::string(kFormat)));
@@ -39,18 +52,7 @@ absl::Status SaveGstModel(const std::string& path, GstNet& net, const GstModelIn
   archive.write("time_step", c10::IValue(info.time_step));
   archive.write("origin", c10::IValue(info.origin));
   policy::WriteModuleWeights(archive, *net);
-  // Written beside, then renamed: a reader never sees half a file.
-  const std::string tmp = path + ".tmp";
-  try {
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot write ", tmp, ": ", e.what_without_backtrace()));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return absl::UnavailableError(absl::StrCat("cannot rename ", tmp, ": ", ec.message()));
-  return absl::OkStatus();
+  return SaveArchive(archive, path);
 }
 
 absl::StatusOr<std::pair<GstNet, GstModelInfo>> LoadGstModel(const std::string& path) {

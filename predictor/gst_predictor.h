@@ -24,6 +24,10 @@ struct GstModelInfo {
   std::string origin;
 };
 
+// An archive written whole or not at all (WriteFileAtomically); the three
+// files of predictor/ (models, trajectories, training checkpoints) use it.
+absl::Status SaveArchive(torch::serialize::OutputArchive& archive, const std::string& path);
+
 absl::Status SaveGstModel(const std::string& path, GstNet& net, const GstModelInfo& info);
 // NOT_FOUND (no file), DATA_LOSS (not a LibTorch archive), INVALID_ARGUMENT
 // (another kind of file, another version, weights of other shapes).

@@ -72,16 +72,7 @@ absl::Status SaveCheckpoint(const std::string& path, GstNet& net, torch::optim::
   archive.write("weights", weights);
   adam.save(optimizer);
   archive.write("optimizer", optimizer);
-  const std::string tmp = path + ".tmp";
-  try {
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat("cannot write ", tmp, ": ", e.what_without_backtrace()));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return absl::UnavailableError(absl::StrCat("cannot rename ", tmp, ": ", ec.message()));
-  return absl::OkStatus();
+  return SaveArchive(archive, path);
 }
 
 absl::Status LoadCheckpoint(const std::string& path, GstNet& net, torch::optim::Adam& adam,

@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "env/crowd_env.h"
 #include "env/robot_policy.h"
+#include "predictor/gst_predictor.h"
 
 namespace crowdrl::predictor {
 namespace {
@@ -103,16 +104,7 @@ absl::Status SaveTrajectories(const std::string& path, const TrajectoryData& dat
   archive.write("episode_starts", ToTensor(data.episode_starts, torch::kLong));
   archive.write("const_vel", ToTensor(data.const_vel, torch::kFloat));
   archive.write("truth", ToTensor(data.truth, torch::kFloat));
-  const std::string tmp = path + ".tmp";
-  try {
-    archive.save_to(tmp);
-  } catch (const c10::Error& e) {
-    return absl::UnavailableError(absl::StrCat("cannot write ", tmp, ": ", e.what_without_backtrace()));
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) return absl::UnavailableError(absl::StrCat("cannot rename ", tmp, ": ", ec.message()));
-  return absl::OkStatus();
+  return SaveArchive(archive, path);
 }
 
 absl::StatusOr<TrajectoryData> LoadTrajectories(const std::string& path) {

@@ -64,7 +64,7 @@ std::vector<Rule> Rules() {
        service},
       {"learner", {}, with({"learner", "grpcpp", "grpc", "prometheus"}, policy)},
       // The GST predictor: torch, the env seam, the policy's weight files.
-      {"predictor", {}, with({"predictor"}, policy)},
+      {"predictor", {}, with({"predictor", "common"}, policy)},
       {"experiments", {}, with({"experiments", "config", "common", "env", "absl", "Eigen"},
                                proto)},
       {"bench", {}, with({"benchmark"}, env)},

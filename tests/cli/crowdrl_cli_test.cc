@@ -208,8 +208,9 @@ TEST(CrowdrlCliTest, EveryCommandAndFlagIsDocumentedInCliMd) {
     if (line == "Commands:") {
       in_list = true;
     } else if (in_list && absl::StartsWith(line, "  ") && line.size() > 17) {
-      commands.push_back(
-          absl::StrSplit(absl::StripAsciiWhitespace(line.substr(2, 14)), ' '));
+      // "  NAME  summary": two spaces at least after the padded name.
+      const absl::string_view entry = line.substr(2);
+      commands.push_back(absl::StrSplit(entry.substr(0, entry.find("  ")), ' '));
     } else if (in_list && line.empty() && !commands.empty()) {
       break;
     }
