@@ -42,6 +42,22 @@ absl::Status SaveArchive(torch::serialize::OutputArchive& archive, const std::st
   return WriteFileAtomically(path, bytes.str());
 }
 
+absl::Status LoadArchive(const std::string& path, const std::string& what,
+                         const std::string& written_by,
+                         torch::serialize::InputArchive* archive) {
+  if (!std::filesystem::is_regular_file(path)) {
+    return absl::NotFoundError(absl::StrCat("no ", what, " file ", path));
+  }
+  try {
+    archive->load_from(path);
+  } catch (const c10::Error& e) {
+    return absl::DataLossError(absl::StrCat(path, " is not a LibTorch archive (a crowdrl ", what,
+                                            " file is written by ", written_by, "): ",
+                                            e.what_without_backtrace()));
+  }
+  return absl::OkStatus();
+}
+
 absl::Status SaveGstModel(const std::string& path, GstNet& net, const GstModelInfo& info) {
   torch::serialize::OutputArchive archive;
   archive.write("format", c10::IValue(std::string(kFormat)));
@@ -56,16 +72,10 @@ absl::Status SaveGstModel(const std::string& path, GstNet& net, const GstModelIn
 }
 
 absl::StatusOr<std::pair<GstNet, GstModelInfo>> LoadGstModel(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) {
-    return absl::NotFoundError(absl::StrCat("no predictor model file ", path));
-  }
   torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(path);
-  } catch (const c10::Error& e) {
-    return absl::DataLossError(absl::StrCat(
-        path, " is not a LibTorch archive (a crowdrl predictor model is written by "
-              "`crowdrl predictor train`): ", e.what_without_backtrace()));
+  if (absl::Status s = LoadArchive(path, "predictor model", "`crowdrl predictor train`", &archive);
+      !s.ok()) {
+    return s;
   }
   c10::IValue format, version;
   if (!archive.try_read("format", format) || !format.isString() ||

@@ -28,6 +28,12 @@ struct GstModelInfo {
 // files of predictor/ (models, trajectories, training checkpoints) use it.
 absl::Status SaveArchive(torch::serialize::OutputArchive& archive, const std::string& path);
 
+// Its counterpart: NOT_FOUND "no <what> file PATH", DATA_LOSS when PATH is
+// not a LibTorch archive (naming the command that writes such files).
+absl::Status LoadArchive(const std::string& path, const std::string& what,
+                         const std::string& written_by,
+                         torch::serialize::InputArchive* archive);
+
 absl::Status SaveGstModel(const std::string& path, GstNet& net, const GstModelInfo& info);
 // NOT_FOUND (no file), DATA_LOSS (not a LibTorch archive), INVALID_ARGUMENT
 // (another kind of file, another version, weights of other shapes).

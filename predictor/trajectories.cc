@@ -1,7 +1,6 @@
 #include "predictor/trajectories.h"
 
 #include <algorithm>
-#include <filesystem>
 #include <memory>
 
 #include "absl/strings/str_cat.h"
@@ -108,15 +107,10 @@ absl::Status SaveTrajectories(const std::string& path, const TrajectoryData& dat
 }
 
 absl::StatusOr<TrajectoryData> LoadTrajectories(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) {
-    return absl::NotFoundError(absl::StrCat("no trajectory file ", path));
-  }
   torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(path);
-  } catch (const c10::Error& e) {
-    return absl::DataLossError(absl::StrCat(path, " is not a LibTorch archive: ",
-                                            e.what_without_backtrace()));
+  if (absl::Status s = LoadArchive(path, "trajectory", "`crowdrl predictor collect`", &archive);
+      !s.ok()) {
+    return s;
   }
   c10::IValue format, version, humans, horizon, time_step, origin, value;
   if (!archive.try_read("format", format) || !format.isString() ||
