@@ -3,6 +3,7 @@ add_executable(crowdrl
   main.cc
   bench_commands.cc
   eval_command.cc
+  export_command.cc
   experiment_commands.cc
   flags.cc
   grid_command.cc

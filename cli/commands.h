@@ -32,6 +32,7 @@ absl::Status RunSimScenario(const CommandContext& context);
 absl::Status RunSimRollout(const CommandContext& context);
 absl::Status RunSimOrca(const CommandContext& context);
 absl::Status RunEval(const CommandContext& context);
+absl::Status RunExport(const CommandContext& context);
 absl::Status RunBenchEnv(const CommandContext& context);
 absl::Status RunBenchLearner(const CommandContext& context);
 absl::Status RunConfigCommand(const CommandContext& context);

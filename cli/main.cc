@@ -1,6 +1,7 @@
 // The single `crowdrl` binary: subcommands wire env/ and common/ together.
 //   crowdrl train | learner | actor | sim scenario | sim rollout | sim orca |
-//           eval | bench env | bench learner | bench train | config
+//           eval | export | bench ... | grid | report | render ... |
+//           predictor ... | config
 // `crowdrl <command> --help` lists that command's flags; `--set
 // path.to.field=value` (repeatable) overrides any config field.
 #include <algorithm>
@@ -73,6 +74,12 @@ const std::vector<Command>& Commands() {
        {"robot_policy", "checkpoint", "cases", "first_seed", "humans", "protocol", "threads",
         "out", "config"},
        RunEval},
+      {{"export"},
+       "Copy a checkpoint (file or run directory: its best) with its stored "
+       "config changed by --set, e.g. a repository-relative "
+       "env.predictor_model for a shipped model; the network must still fit.",
+       {"checkpoint", "out"},
+       RunExport},
       {{"bench", "env"},
        "Env steps per second on one thread (goal-seeking robot, auto-reset), "
        "--envs envs stepped as one batch.",

@@ -5,15 +5,19 @@
 # 500 test cases at the run's crowd size (eval.json) and across crowd sizes
 # (density.json). `crowdrl eval --checkpoint=models/<row>` and
 # `crowdrl render episode --checkpoint=models/<row>` then work on a fresh clone.
-# Usage: scripts/ship_model.sh RUN_DIR models/<row>
+# Usage: scripts/ship_model.sh RUN_DIR models/<row> [--set path=value ...]
+# The --set assignments change the shipped copy's config (crowdrl export), for
+# paths of the training machine: for instance
+#   --set env.predictor_model=models/predictor/gst.pt --set policy.init_checkpoint=
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ $# -ne 2 ]; then
-  echo "usage: $0 RUN_DIR models/<row>" >&2
+if [ $# -lt 2 ]; then
+  echo "usage: $0 RUN_DIR models/<row> [--set path=value ...]" >&2
   exit 2
 fi
 RUN=$1
 DEST=$2
+shift 2
 CROWDRL=${CROWDRL:-build/cli/crowdrl}
 for f in checkpoints/best.pt checkpoints/best.json config.textproto curves.csv; do
   if [ ! -f "$RUN/$f" ]; then
@@ -22,8 +26,14 @@ for f in checkpoints/best.pt checkpoints/best.json config.textproto curves.csv; 
   fi
 done
 mkdir -p "$DEST/checkpoints"
-cp "$RUN/checkpoints/best.pt" "$RUN/checkpoints/best.json" "$DEST/checkpoints/"
-cp "$RUN/config.textproto" "$DEST/config.textproto"
+cp "$RUN/checkpoints/best.json" "$DEST/checkpoints/"
+if [ $# -eq 0 ]; then
+  cp "$RUN/checkpoints/best.pt" "$DEST/checkpoints/"
+  cp "$RUN/config.textproto" "$DEST/config.textproto"
+else
+  "$CROWDRL" export --checkpoint="$RUN/checkpoints/best.pt" --out="$DEST/checkpoints/best.pt" "$@"
+  "$CROWDRL" config --config="$RUN/config.textproto" "$@" --out="$DEST/config.textproto"
+fi
 # The validation record that chose best.pt (checkpoint.validate_every_updates).
 if [ -f "$RUN/validation.csv" ]; then cp "$RUN/validation.csv" "$DEST/validation.csv"; fi
 # Every 20th update (and the last): a few hundred kB instead of megabytes.

@@ -1,7 +1,8 @@
 // The GST predictor end to end through the crowdrl binary: collect, train,
 // eval (table and JSON), its refusals of bad input, and a policy trained
 // with env.predictor gst through the real learner and two actors, then
-// evaluated from its run directory.
+// evaluated from its run directory and, after the model moved, from an
+// exported copy (crowdrl export).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -109,6 +110,38 @@ TEST(PredictorCliTest, APolicyTrainsWithGstThroughTheLearnerAndActors) {
       RunCrowdrl({"eval", "--checkpoint=" + run, "--cases=4", "--out=" + dir + "/eval.json"});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
   EXPECT_NE(eval.out.find("| humans |"), std::string::npos) << eval.out;
+
+  // Shipping: the predictor moves, the run's path goes stale; export writes
+  // a copy that names the new place and evaluates to the same numbers.
+  const std::string moved = dir + "/shipped_gst.pt";
+  std::filesystem::rename(model, moved);
+  const CommandResult stale = RunCrowdrl({"eval", "--checkpoint=" + run, "--cases=4"});
+  EXPECT_EQ(stale.exit_code, 2);
+  EXPECT_NE(stale.err.find("env.predictor_model"), std::string::npos) << stale.err;
+  const std::string copy = dir + "/exported.pt";
+  const CommandResult exported = RunCrowdrl({"export", "--checkpoint=" + run, "--out=" + copy,
+                                             "--set", "env.predictor_model=" + moved});
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  const CommandResult again =
+      RunCrowdrl({"eval", "--checkpoint=" + copy, "--cases=4", "--out=" + dir + "/again.json"});
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  // The table after its first line (which names the checkpoint file).
+  const auto table = [](const std::string& out) { return out.substr(out.find('\n')); };
+  EXPECT_EQ(table(again.out), table(eval.out));
+  // Refused: a config whose network the weights do not fit, a model that is
+  // not there, writing over the source, no --out.
+  const CommandResult other_net =
+      RunCrowdrl({"export", "--checkpoint=" + copy, "--out=" + dir + "/x.pt", "--set",
+                  "policy.kind=crowdnav"});
+  EXPECT_EQ(other_net.exit_code, 2);
+  EXPECT_NE(other_net.err.find("architecture"), std::string::npos) << other_net.err;
+  const CommandResult no_model = RunCrowdrl({"export", "--checkpoint=" + run,
+                                             "--out=" + dir + "/x.pt"});
+  EXPECT_EQ(no_model.exit_code, 2);
+  EXPECT_NE(no_model.err.find("env.predictor_model"), std::string::npos) << no_model.err;
+  EXPECT_EQ(RunCrowdrl({"export", "--checkpoint=" + copy, "--out=" + copy}).exit_code, 2);
+  EXPECT_EQ(RunCrowdrl({"export", "--checkpoint=" + copy}).exit_code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/x.pt"));
 }
 
 }  // namespace
