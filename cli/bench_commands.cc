@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -32,10 +33,13 @@
 #include "env/robot_policy.h"
 #include "env/seeds.h"
 #include "experiments/results.h"
+#include "learner/checkpoint.h"
 #include "learner/learner.h"
 #include "learner/local_trainer.h"
 #include "learner/op_profile.h"
 #include "policy/policy.h"
+#include "policy/rollout.h"
+#include "predictor/gst_inference.h"
 #include "predictor/gst_predictor.h"
 #include "predictor/trajectories.h"
 
@@ -48,7 +52,29 @@ absl::Status RunBenchEnv(const CommandContext& context) {
   if (!absl::GetFlag(FLAGS_predictor).empty()) {
     extra.push_back(absl::StrCat("env.predictor=", absl::GetFlag(FLAGS_predictor)));
   }
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, extra));
+  // With --checkpoint: its network drives the robot through the actor's own
+  // rollout loop (batched inference, sampled actions), in its stored config.
+  const std::string checkpoint = absl::GetFlag(FLAGS_checkpoint);
+  policy::ActorCritic net{nullptr};
+  v1::RunConfig config;
+  if (checkpoint.empty()) {
+    CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra));
+  } else {
+    CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
+                             experiments::ResolveCheckpoint(checkpoint));
+    CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded,
+                             learner::LoadCheckpoint(resolved.path));
+    CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra, &loaded.config));
+    if (policy::SlotSizeFor(config.env()) != loaded.net->dims().slot_size) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "env.predictor / env.predict_steps give ", policy::SlotSizeFor(config.env()),
+          " numbers per human slot, but the checkpoint's network reads ",
+          loaded.net->dims().slot_size));
+    }
+    net = loaded.net;
+    net->eval();
+    torch::set_num_threads(1);  // as an actor process runs it
+  }
   CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
   if (counts.empty()) counts = {10, 20, 30};
   const double seconds = absl::GetFlag(FLAGS_seconds);
@@ -61,10 +87,19 @@ absl::Status RunBenchEnv(const CommandContext& context) {
     return absl::InvalidArgumentError(
         absl::StrCat("--envs must be at most ", env::kMaxEnvsPerActor, ", got ", num_envs));
   }
-  std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, goal-seeking robot, "
-              "auto-reset\n\n"
-              "| humans | steps | seconds | steps/s | episodes |\n|---|---|---|---|---|\n",
-              config.env().predictor().c_str(), config.reward().kind().c_str(), num_envs);
+  if (net) {
+    std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, the policy of %s "
+                "(policy.kind %s) through the actor's rollout loop, auto-reset\n\n"
+                "| humans | steps | seconds | steps/s | episodes | in env (incl. predictor) | "
+                "in network |\n|---|---|---|---|---|---|---|\n",
+                config.env().predictor().c_str(), config.reward().kind().c_str(), num_envs,
+                checkpoint.c_str(), config.policy().kind().c_str());
+  } else {
+    std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, goal-seeking "
+                "robot, auto-reset\n\n"
+                "| humans | steps | seconds | steps/s | episodes |\n|---|---|---|---|---|\n",
+                config.env().predictor().c_str(), config.reward().kind().c_str(), num_envs);
+  }
   for (int humans : counts) {
     v1::RunConfig cell = config;
     cell.mutable_env()->set_human_num(humans);
@@ -72,12 +107,34 @@ absl::Status RunBenchEnv(const CommandContext& context) {
     // K envs stepped as one EnvBatch, as an actor does (with gst: one
     // batched prediction per step for all K).
     env::EnvBatch envs(num_envs, ToEnvParams(cell.env()), ToRewardParams(cell.reward()));
-    env::GoalPolicy policy;
-    std::vector<double> actions(2 * num_envs);
     int64_t episodes = num_envs, steps = 0;
+    double env_seconds = 0.0, network_seconds = 0.0;
     envs.Reset();
     const Clock::time_point start = Clock::now();
     double elapsed = 0.0;
+    if (net) {
+      policy::RolloutCollector collector(&envs, net->dims().gru_hidden,
+                                         policy::SamplingSeed(cell.seed(), 0));
+      // Chunks of ppo.num_steps steps, as the actor collects them.
+      const int64_t chunk = cell.ppo().num_steps();
+      while (elapsed < seconds) {
+        policy::RolloutInfo info;
+        (void)collector.Collect(net, chunk, &info);
+        steps += chunk * num_envs;
+        episodes += static_cast<int64_t>(info.finished.size());
+        env_seconds += info.env_seconds;
+        network_seconds += info.inference_seconds;
+        elapsed = SecondsSince(start);
+      }
+      std::printf("| %d | %lld | %.2f | %.0f | %lld | %.0f%% | %.0f%% |\n", humans,
+                  static_cast<long long>(steps), elapsed, steps / elapsed,
+                  static_cast<long long>(episodes), 100.0 * env_seconds / elapsed,
+                  100.0 * network_seconds / elapsed);
+      std::fflush(stdout);
+      continue;
+    }
+    env::GoalPolicy policy;
+    std::vector<double> actions(2 * num_envs);
     // Check the clock every 256 env steps; the loop ends after `seconds`.
     while (elapsed < seconds) {
       for (int i = 0; i < 256; i += num_envs) {
@@ -175,11 +232,15 @@ absl::Status RunBenchPredictor(const CommandContext& context) {
                            predictor::CollectTrajectories(collect));
   const std::vector<int64_t> frames = predictor::WindowFrames(data, 0, data.episodes());
   if (frames.empty()) return absl::InvalidArgumentError("no windows: too few humans seen");
-  std::printf("GST forward (inference: arg-max edges, means) on windows of %d humans, %d "
-              "frames, horizon %d; LibTorch intra-op threads: %d\n\n"
-              "| batch (envs) | humans seen (widest) | ms per call | predictions/s |\n"
-              "|---|---|---|---|\n",
+  std::printf("GST inference (arg-max edges, means) on windows of %d humans, %d frames, "
+              "horizon %d, one thread (LibTorch intra-op threads: %d): the module's forward "
+              "op by op, and GstInference (what env.predictor gst runs)\n\n"
+              "| batch (envs) | humans seen (widest) | LibTorch ops: ms per call | "
+              "GstInference: ms per call | speed-up | predictions/s |\n"
+              "|---|---|---|---|---|---|\n",
               data.humans, dims.history, dims.horizon, torch::get_num_threads());
+  const predictor::GstInference fused(*net);
+  std::vector<predictor::Windows> profiled;
   for (const int batch : {1, 8, 16}) {
     // Consecutive frames of one recording stand for the envs of one actor.
     std::vector<std::vector<int64_t>> batches;
@@ -187,32 +248,53 @@ absl::Status RunBenchPredictor(const CommandContext& context) {
       batches.emplace_back(frames.begin() + at, frames.begin() + at + batch);
     }
     std::vector<predictor::Windows> windows;
+    std::vector<std::vector<float>> positions;
+    std::vector<std::vector<uint8_t>> valid;
     double width = 0.0;
     for (const auto& b : batches) {
       windows.push_back(predictor::MakeWindows(data, b, dims.history, dims.horizon));
-      width += windows.back().valid.size(2);
+      const predictor::Windows& w = windows.back();
+      width += w.valid.size(2);
+      const torch::Tensor p = w.positions.contiguous();
+      positions.emplace_back(p.data_ptr<float>(), p.data_ptr<float>() + p.numel());
+      const torch::Tensor v = (w.valid > 0.5).to(torch::kUInt8).contiguous();
+      valid.emplace_back(v.data_ptr<uint8_t>(), v.data_ptr<uint8_t>() + v.numel());
     }
     c10::InferenceMode inference;
-    int64_t calls = 0;
-    const Clock::time_point start = Clock::now();
-    double elapsed = 0.0;
-    while (elapsed < seconds) {
-      const predictor::Windows& w = windows[calls % windows.size()];
-      (void)net->forward({w.positions, w.valid}, 1.0, /*hard=*/true);
-      ++calls;
-      if (calls % 16 == 0) elapsed = SecondsSince(start);
-    }
-    std::printf("| %d | %.1f | %.3f | %.0f |\n", batch, width / windows.size(),
-                1e3 * elapsed / calls, calls * batch / elapsed);
+    // Seconds per call of `call(i)`, i cycling over the windows.
+    const auto time_calls = [&](const std::function<void(size_t)>& call) {
+      int64_t calls = 0;
+      const Clock::time_point start = Clock::now();
+      double elapsed = 0.0;
+      while (elapsed < seconds) {
+        call(calls % windows.size());
+        ++calls;
+        if (calls % 16 == 0) elapsed = SecondsSince(start);
+      }
+      return elapsed / calls;
+    };
+    const double ops = time_calls([&](size_t i) {
+      (void)net->forward({windows[i].positions, windows[i].valid}, 1.0, /*hard=*/true);
+    });
+    std::vector<float> out;
+    const double direct = time_calls([&](size_t i) {
+      const int w = static_cast<int>(windows[i].valid.size(2));
+      out.resize(static_cast<size_t>(batch) * dims.horizon * w * 2);
+      fused.Predict(batch, w, positions[i].data(), valid[i].data(), out.data());
+    });
+    std::printf("| %d | %.1f | %.3f | %.3f | %.1fx | %.0f |\n", batch, width / windows.size(),
+                1e3 * ops, 1e3 * direct, ops / direct, batch / direct);
     std::fflush(stdout);
-    if (absl::GetFlag(FLAGS_profile) && batch == 8) {
-      PrintProfile("gst: 10 calls of batch 8", learner::ProfileOps([&] {
-                     for (size_t i = 0; i < 10; ++i) {
-                       const predictor::Windows& w = windows[i % windows.size()];
-                       (void)net->forward({w.positions, w.valid}, 1.0, /*hard=*/true);
-                     }
-                   }));
-    }
+    if (batch == 8) profiled = windows;
+  }
+  if (absl::GetFlag(FLAGS_profile) && !profiled.empty()) {
+    PrintProfile("gst: 10 calls of batch 8, LibTorch ops", learner::ProfileOps([&] {
+                   c10::InferenceMode inference;
+                   for (size_t i = 0; i < 10; ++i) {
+                     const predictor::Windows& w = profiled[i % profiled.size()];
+                     (void)net->forward({w.positions, w.valid}, 1.0, /*hard=*/true);
+                   }
+                 }));
   }
   return absl::OkStatus();
 }

@@ -82,8 +82,9 @@ const std::vector<Command>& Commands() {
        RunExport},
       {{"bench", "env"},
        "Env steps per second on one thread (goal-seeking robot, auto-reset), "
-       "--envs envs stepped as one batch.",
-       {"humans", "predictor", "envs", "seconds", "config"},
+       "--envs envs stepped as one batch; --checkpoint drives it with that policy "
+       "through the actor's rollout loop (an actor process's rate).",
+       {"humans", "predictor", "envs", "seconds", "checkpoint", "config"},
        RunBenchEnv},
       {{"bench", "learner"},
        "PPO update time and samples/s, and batched inference actions/s, per "

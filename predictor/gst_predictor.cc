@@ -120,7 +120,7 @@ absl::StatusOr<std::pair<GstNet, GstModelInfo>> LoadGstModel(const std::string& 
 }
 
 GstPredictor::GstPredictor(GstNet net, GstModelInfo info)
-    : net_(std::move(net)), info_(std::move(info)) {}
+    : info_(std::move(info)), inference_(*net) {}
 
 void GstPredictor::Predict(int batch, int humans, const float* positions,
                            const uint8_t* valid, float* out) const {
@@ -139,10 +139,8 @@ void GstPredictor::Predict(int batch, int humans, const float* positions,
   }
   if (width == 0) return;
   column_human.assign(batch * width, -1);
-  torch::Tensor pos = torch::zeros({batch, t, width, 2});
-  torch::Tensor val = torch::zeros({batch, t, width});
-  float* p = pos.data_ptr<float>();
-  float* v = val.data_ptr<float>();
+  std::vector<float> pos(batch * t * width * 2, 0.0f);
+  std::vector<uint8_t> val(batch * t * width, 0);
   for (int64_t b = 0; b < batch; ++b) {
     int64_t j = 0;
     for (int64_t i = 0; i < n; ++i) {
@@ -151,18 +149,16 @@ void GstPredictor::Predict(int batch, int humans, const float* positions,
       for (int64_t f = 0; f < t; ++f) {
         const int64_t from = (b * t + f) * n + i, to = (b * t + f) * width + j;
         if (!valid[from]) continue;
-        v[to] = 1.0f;
-        p[2 * to] = positions[2 * from];
-        p[2 * to + 1] = positions[2 * from + 1];
+        val[to] = 1;
+        pos[2 * to] = positions[2 * from];
+        pos[2 * to + 1] = positions[2 * from + 1];
       }
       ++j;
     }
   }
-  c10::InferenceMode inference;
-  // forward() does not change the module: one model serves many threads.
-  const GstOutput pred = const_cast<GstNetImpl&>(*net_).forward({pos, val}, 1.0, /*hard=*/true);
-  const torch::Tensor result = pred.positions.contiguous();  // [B, K, W, 2]
-  const float* r = result.data_ptr<float>();
+  std::vector<float> result(batch * k * width * 2);  // [B, K, W, 2]
+  inference_.Predict(batch, static_cast<int>(width), pos.data(), val.data(), result.data());
+  const float* r = result.data();
   for (int64_t b = 0; b < batch; ++b) {
     for (int64_t j = 0; j < width; ++j) {
       const int32_t i = column_human[b * width + j];

@@ -4,7 +4,8 @@
 // "version", the GstDims and time step it was trained for, a free-text
 // "origin" (data and steps), then the weights as policy/weights.h writes
 // them (names and shapes checked before anything is copied). Predict runs
-// the deterministic mode: arg-max edges, Gaussian means.
+// the deterministic mode (arg-max edges, Gaussian means) through
+// GstInference, the fused forward of predictor/gst_inference.h.
 #ifndef CROWDRL_PREDICTOR_GST_PREDICTOR_H_
 #define CROWDRL_PREDICTOR_GST_PREDICTOR_H_
 
@@ -14,6 +15,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "env/trajectory_predictor.h"
+#include "predictor/gst_inference.h"
 #include "predictor/gst_model.h"
 
 namespace crowdrl::predictor {
@@ -50,8 +52,8 @@ class GstPredictor final : public env::TrajectoryPredictor {
   const GstModelInfo& info() const { return info_; }
 
  private:
-  GstNet net_;
   GstModelInfo info_;
+  GstInference inference_;  // a copy of the network's weights
 };
 
 // Installs LoadGstModel as env's predictor loader (idempotent). Every

@@ -11,6 +11,7 @@
 #include "env/env_batch.h"
 #include "env/robot_policy.h"
 #include "gtest/gtest.h"
+#include "predictor/gst_inference.h"
 #include "predictor/gst_model.h"
 #include "predictor/gst_predictor.h"
 #include "predictor/trajectories.h"
@@ -310,6 +311,94 @@ TEST(GstPredictorTest, BatchedEnvsAgreeWithOneEnvAtATime) {
   }
   // The same model on the same histories; only the GEMM's batch differs.
   EXPECT_LT(worst, 1e-4);
+}
+
+// GstInference against the module's inference forward on the same input:
+// the largest |difference| of the predicted positions (m), and how many
+// (sample, human) predictions differ by more than 1e-4 m.
+struct Agreement {
+  float worst = 0.0f;
+  int64_t differing = 0;
+  int64_t predictions = 0;
+};
+Agreement Compare(GstNet& net, const GstInput& in) {
+  const int64_t b = in.positions.size(0), t = in.positions.size(1), w = in.positions.size(2);
+  const int64_t k = net->dims().horizon;
+  torch::Tensor reference;
+  {
+    c10::InferenceMode inference;
+    reference = net->forward(in, 1.0, /*hard=*/true).positions.contiguous();
+  }
+  const GstInference fused(*net);
+  const std::vector<float> positions = Values(in.positions);
+  const torch::Tensor valid_bytes = (in.valid > 0.5).to(torch::kUInt8).contiguous();
+  const std::vector<uint8_t> valid(valid_bytes.data_ptr<uint8_t>(),
+                                   valid_bytes.data_ptr<uint8_t>() + valid_bytes.numel());
+  std::vector<float> out(b * k * w * 2, -1.0f);
+  fused.Predict(static_cast<int>(b), static_cast<int>(w), positions.data(), valid.data(),
+                out.data());
+  const torch::Tensor diff =
+      (torch::from_blob(out.data(), {b, k, w, 2}) - reference).abs().amax({1, 3});  // [B, W]
+  Agreement a;
+  a.worst = diff.max().item<float>();
+  a.differing = (diff > 1e-4).sum().item<int64_t>();
+  a.predictions = (in.valid.select(1, t - 1) > 0.5).sum().item<int64_t>();
+  return a;
+}
+
+TEST(GstInferenceTest, EqualsTheModulesInferenceForward) {
+  const GstDims dims = SmallDims();
+  torch::manual_seed(12);
+  GstNet net(dims);
+  // Lines with an unseen newest frame and a column never seen.
+  const Agreement lines = Compare(net, LineInput(3, dims.history, 7));
+  EXPECT_LT(lines.worst, 1e-4);
+  // Holes anywhere: a third of the cells unseen (first frames, middles,
+  // the newest), whole frames of one sample empty.
+  GstInput holes = LineInput(4, dims.history, 9);
+  holes.valid = (torch::rand({4, dims.history, 9}) > 0.33).to(torch::kFloat);
+  holes.valid.index_put_({1, 1}, 0.0);
+  const Agreement random = Compare(net, holes);
+  EXPECT_LT(random.worst, 1e-4);
+  EXPECT_GT(random.predictions, 15);
+  // Recorded crowds (ORCA robot, 10 humans), 16 windows as one batch.
+  const TrajectoryData data = Recorded(2, 10, 77);
+  const std::vector<int64_t> frames = WindowFrames(data, 0, data.episodes());
+  ASSERT_GE(frames.size(), 16u);
+  const Windows w = MakeWindows(
+      data, std::vector<int64_t>(frames.begin(), frames.begin() + 16), dims.history,
+      dims.horizon);
+  const Agreement recorded = Compare(net, {w.positions, w.valid});
+  EXPECT_LT(recorded.worst, 1e-4);
+  // Nothing seen: all zeros, as the module.
+  GstInput none = LineInput(2, dims.history, 3);
+  none.valid.zero_();
+  EXPECT_EQ(Compare(net, none).worst, 0.0f);
+}
+
+TEST(GstInferenceTest, TheShippedModelAgreesOnTwentyHumanCrowds) {
+  auto loaded = LoadGstModel(testing::SourcePath("models/predictor/gst.pt"));
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  GstNet& net = loaded->first;
+  const GstDims& dims = net->dims();
+  const TrajectoryData data = Recorded(3, 20, 4100);
+  const std::vector<int64_t> frames = WindowFrames(data, 0, data.episodes());
+  int64_t differing = 0, predictions = 0;
+  float worst = 0.0f;
+  for (size_t at = 0; at + 8 <= frames.size() && at < 400; at += 8) {
+    const Windows w = MakeWindows(
+        data, std::vector<int64_t>(frames.begin() + at, frames.begin() + at + 8), dims.history,
+        dims.horizon);
+    const Agreement a = Compare(net, {w.positions, w.valid});
+    differing += a.differing;
+    predictions += a.predictions;
+    worst = std::max(worst, a.worst);
+  }
+  ASSERT_GT(predictions, 1000);
+  // Float rounding could flip an arg max between two near-equal edge
+  // logits, changing one human's prediction (measured here: none of 1,370
+  // differs by more than 1e-4 m; the largest difference 1e-6 m).
+  EXPECT_LE(differing, predictions / 200) << "worst " << worst;
 }
 
 TEST(GstTrainingTest, LearnsOnATinyDataSetAndResumesToTheSameNumbers) {
