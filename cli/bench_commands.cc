@@ -65,12 +65,7 @@ absl::Status RunBenchEnv(const CommandContext& context) {
     CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded,
                              learner::LoadCheckpoint(resolved.path));
     CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra, &loaded.config));
-    if (policy::SlotSizeFor(config.env()) != loaded.net->dims().slot_size) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "env.predictor / env.predict_steps give ", policy::SlotSizeFor(config.env()),
-          " numbers per human slot, but the checkpoint's network reads ",
-          loaded.net->dims().slot_size));
-    }
+    CROWDRL_RETURN_IF_ERROR(policy::CheckSlotSize(config.env(), loaded.net));
     net = loaded.net;
     net->eval();
     torch::set_num_threads(1);  // as an actor process runs it

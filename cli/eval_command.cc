@@ -90,12 +90,7 @@ absl::Status RunEval(const CommandContext& context) {
     CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded,
                              learner::LoadCheckpoint(checkpoint));
     CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra, &loaded.config));
-    if (policy::SlotSizeFor(config.env()) != loaded.net->dims().slot_size) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "env.predictor / env.predict_steps give ", policy::SlotSizeFor(config.env()),
-          " numbers per human slot, but the checkpoint's network reads ",
-          loaded.net->dims().slot_size));
-    }
+    CROWDRL_RETURN_IF_ERROR(policy::CheckSlotSize(config.env(), loaded.net));
     learned_net = loaded.net;
   }
   CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());

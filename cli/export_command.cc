@@ -49,12 +49,7 @@ absl::Status RunExport(const CommandContext& context) {
   // The weights must fit the network the new config builds: loading the
   // checkpoint into it checks every parameter's name and shape.
   CROWDRL_ASSIGN_OR_RETURN(policy::ActorCritic net, policy::MakeNetwork(config));
-  if (policy::SlotSizeFor(config.env()) != loaded.net->dims().slot_size) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "env.predictor / env.predict_steps give ", policy::SlotSizeFor(config.env()),
-        " numbers per human slot, but the checkpoint's network reads ",
-        loaded.net->dims().slot_size));
-  }
+  CROWDRL_RETURN_IF_ERROR(policy::CheckSlotSize(config.env(), loaded.net));
   CROWDRL_RETURN_IF_ERROR(learner::LoadCheckpoint(resolved.path, &net).status());
   CROWDRL_RETURN_IF_ERROR(learner::SaveCheckpoint(
       out, config, loaded.counters, net, /*optimizer=*/nullptr, /*generator=*/nullptr,

@@ -1,5 +1,6 @@
 #include "policy/policy.h"
 
+#include "absl/strings/str_cat.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
 
@@ -7,6 +8,13 @@ namespace crowdrl::policy {
 
 int SlotSizeFor(const v1::EnvConfig& env) {
   return env::CrowdEnv::SlotSize(ToEnvParams(env));
+}
+
+absl::Status CheckSlotSize(const v1::EnvConfig& env, const ActorCritic& net) {
+  if (SlotSizeFor(env) == net->dims().slot_size) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(
+      "env.predictor / env.predict_steps give ", SlotSizeFor(env),
+      " numbers per human slot, but the checkpoint's network reads ", net->dims().slot_size));
 }
 
 absl::StatusOr<ActorCritic> MakeNetwork(const v1::RunConfig& config) {

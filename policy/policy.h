@@ -7,6 +7,7 @@
 
 #include <torch/torch.h>
 
+#include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "crowdrl/v1/config.pb.h"
 #include "policy/networks.h"
@@ -27,6 +28,11 @@ absl::StatusOr<ActorCritic> MakeNetwork(const v1::RunConfig& config);
 
 // Slot size of the env observation under `env` (mirrors env::CrowdEnv).
 int SlotSizeFor(const v1::EnvConfig& env);
+
+// INVALID_ARGUMENT when `env`'s observation layout (env.predictor,
+// env.predict_steps) is not the one `net` reads: a checkpoint's config
+// changed by --set must still fit its network.
+absl::Status CheckSlotSize(const v1::EnvConfig& env, const ActorCritic& net);
 
 // One inference step without gradients. obs: [B, D]; hidden: [B, G];
 // starts: [B] (1 = first step of an episode, the state is zeroed).

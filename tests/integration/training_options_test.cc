@@ -262,9 +262,13 @@ TEST(TrainingOptionsTest, InitCheckpointStartsANewRunFromAnotherRunsWeights) {
 }
 
 // The models in models/ load and evaluate with this binary, from the source
-// tree as a fresh clone has it (weights only, their own config).
+// tree as a fresh clone has it (weights only, their own config; the GST rows
+// name models/predictor/gst.pt relative to the repository, where this test
+// runs them, as the README does).
 TEST(TrainingOptionsTest, ShippedModelsEvaluateFromTheSourceTree) {
-  for (const std::string row : {"constvel_hhattn_crowdnav", "constvel_hhattn_ours"}) {
+  std::filesystem::current_path(SourcePath("."));  // this test's own process (ctest)
+  for (const std::string row : {"constvel_hhattn_crowdnav", "constvel_hhattn_ours",
+                                "gst_hhattn_crowdnav", "gst_hhattn_ours"}) {
     const std::string model = SourcePath("models/" + row);
     const std::string out = MakeTempDir("shipped_" + row) + "/eval.json";
     const CommandResult r =
