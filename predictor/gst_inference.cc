@@ -273,6 +273,7 @@ void GstInference::Predict(int batch, int width, const float* positions, const u
     }
   }
   const int64_t np = static_cast<int64_t>(present.size());
+  if (np == 0) return;  // nothing seen at the newest frame: all zeros
   std::vector<float> xin(rows * 4 * l);
   Apply(lstm_input_, x.data(), rows, xin.data());
   const float* bias_only = lstm_input_.bias.data_ptr<float>();

@@ -370,10 +370,13 @@ TEST(GstInferenceTest, EqualsTheModulesInferenceForward) {
       dims.horizon);
   const Agreement recorded = Compare(net, {w.positions, w.valid});
   EXPECT_LT(recorded.worst, 1e-4);
-  // Nothing seen: all zeros, as the module.
+  // Nothing seen, or nothing seen at the newest frame: all zeros, as the module.
   GstInput none = LineInput(2, dims.history, 3);
   none.valid.zero_();
   EXPECT_EQ(Compare(net, none).worst, 0.0f);
+  GstInput gone = LineInput(2, dims.history, 3);
+  gone.valid.select(1, dims.history - 1).zero_();
+  EXPECT_EQ(Compare(net, gone).worst, 0.0f);
 }
 
 TEST(GstInferenceTest, TheShippedModelAgreesOnTwentyHumanCrowds) {
