@@ -2,6 +2,7 @@
 # torch): this is the part other researchers reuse on its own.
 add_library(crowdrl_env
   crowd_env.cc
+  crowd_env_observation.cc
   env_batch.cc
   evaluate.cc
   orca.cc
