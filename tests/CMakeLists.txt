@@ -145,6 +145,7 @@ if(CROWDRL_CLANGXX)
   endforeach()
   foreach(src actor/actor.cc actor/actor_metrics.cc actor/chunk_outbox.cc
               actor/weights_mailbox.cc cli/grid_command.cc learner/hub.cc learner/learner.cc
+              learner/learner_files.cc
               learner/learner_metrics.cc learner/server.cc learner/policy_stream.cc)
     add_test(NAME ThreadSafety.${src}
              COMMAND ${CROWDRL_CLANGXX} -std=c++17 -fsyntax-only -Wthread-safety
