@@ -141,6 +141,22 @@ TEST(CrowdrlCliTest, BadInputEndsWithMessageAndExitCodeTwo) {
   EXPECT_NE(RunCrowdrl({"eval", "--no_such_flag=1"}).exit_code, 0);
 }
 
+// bench env --checkpoint: a shipped policy through the actor's rollout loop
+// (a smoke test of the command; no timing is checked), and a --predictor
+// whose observation layout the network cannot read is refused.
+TEST(CrowdrlCliTest, BenchEnvRunsAPolicyThroughTheRolloutLoop) {
+  const std::string model = testing::SourcePath("models/constvel_hhattn_crowdnav");
+  const CommandResult r = RunCrowdrl({"bench", "env", "--checkpoint=" + model, "--humans=5",
+                                      "--envs=2", "--seconds=0.2"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("| in network |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n| 5 | "), std::string::npos) << r.out;
+  const CommandResult other = RunCrowdrl(
+      {"bench", "env", "--checkpoint=" + model, "--predictor=none", "--seconds=0.2"});
+  EXPECT_EQ(other.exit_code, 2);
+  EXPECT_NE(other.err.find("numbers per human slot"), std::string::npos) << other.err;
+}
+
 // A flag of another command is refused, not ignored (issue 17 item 7).
 TEST(CrowdrlCliTest, AFlagOfAnotherCommandIsRefused) {
   const CommandResult actor = RunCrowdrl({"actor", "--run_dir=/tmp/x", "--learner=127.0.0.1:1"});
