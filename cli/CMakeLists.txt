@@ -2,6 +2,7 @@
 add_executable(crowdrl
   main.cc
   bench_commands.cc
+  checkpoint_config.cc
   eval_command.cc
   export_command.cc
   experiment_commands.cc

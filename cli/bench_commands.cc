@@ -18,6 +18,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "cli/checkpoint_config.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
 #include "cli/local_run.h"
@@ -33,7 +34,6 @@
 #include "env/robot_policy.h"
 #include "env/seeds.h"
 #include "experiments/results.h"
-#include "learner/checkpoint.h"
 #include "learner/learner.h"
 #include "learner/local_trainer.h"
 #include "learner/op_profile.h"
@@ -60,13 +60,10 @@ absl::Status RunBenchEnv(const CommandContext& context) {
   if (checkpoint.empty()) {
     CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra));
   } else {
-    CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
-                             experiments::ResolveCheckpoint(checkpoint));
-    CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded,
-                             learner::LoadCheckpoint(resolved.path));
-    CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra, &loaded.config));
-    CROWDRL_RETURN_IF_ERROR(policy::CheckSlotSize(config.env(), loaded.net));
-    net = loaded.net;
+    CROWDRL_ASSIGN_OR_RETURN(CommandCheckpoint loaded,
+                             LoadCommandCheckpoint(context, checkpoint, extra));
+    config = loaded.contents.config;
+    net = loaded.contents.net;
     net->eval();
     torch::set_num_threads(1);  // as an actor process runs it
   }

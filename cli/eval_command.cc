@@ -15,6 +15,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "cli/checkpoint_config.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
 #include "cli/output.h"
@@ -27,7 +28,6 @@
 #include "env/robot_policy.h"
 #include "env/seeds.h"
 #include "experiments/results.h"
-#include "learner/checkpoint.h"
 #include "policy/learned_robot_policy.h"
 #include "policy/policy.h"
 
@@ -50,14 +50,6 @@ std::string Cell(double v, const char* format) {
 absl::Status RunEval(const CommandContext& context) {
   std::string checkpoint = absl::GetFlag(FLAGS_checkpoint);
   std::string checkpoint_kind;
-  if (!checkpoint.empty()) {
-    CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
-                             experiments::ResolveCheckpoint(checkpoint));
-    checkpoint = resolved.path;
-    checkpoint_kind = resolved.which;
-    std::fprintf(stderr, "crowdrl eval: checkpoint %s (%s)\n", checkpoint.c_str(),
-                 resolved.Describe().c_str());
-  }
   std::vector<std::string> extra;
   if (!checkpoint.empty() && !absl::GetFlag(FLAGS_robot_policy).empty()) {
     return absl::InvalidArgumentError("--checkpoint and --robot_policy are exclusive");
@@ -87,11 +79,14 @@ absl::Status RunEval(const CommandContext& context) {
   if (checkpoint.empty()) {
     CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra));
   } else {
-    CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded,
-                             learner::LoadCheckpoint(checkpoint));
-    CROWDRL_ASSIGN_OR_RETURN(config, ResolveRunConfig(context, extra, &loaded.config));
-    CROWDRL_RETURN_IF_ERROR(policy::CheckSlotSize(config.env(), loaded.net));
-    learned_net = loaded.net;
+    CROWDRL_ASSIGN_OR_RETURN(const CommandCheckpoint loaded,
+                             LoadCommandCheckpoint(context, checkpoint, extra));
+    checkpoint = loaded.resolved.path;
+    checkpoint_kind = loaded.resolved.which;
+    std::fprintf(stderr, "crowdrl eval: checkpoint %s (%s)\n", checkpoint.c_str(),
+                 loaded.resolved.Describe().c_str());
+    config = loaded.contents.config;
+    learned_net = loaded.contents.net;
   }
   CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
   if (counts.empty()) counts.push_back(config.env().human_num());

@@ -17,6 +17,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "cli/checkpoint_config.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
 #include "cli/output.h"
@@ -46,14 +47,13 @@ struct Scene {
 absl::StatusOr<Scene> SceneFromCheckpoint(const std::string& checkpoint_or_dir,
                                           const CommandContext& context,
                                           const std::vector<std::string>& extra) {
-  CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
-                           experiments::ResolveCheckpoint(checkpoint_or_dir));
-  const std::string& checkpoint = resolved.path;
-  CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded, learner::LoadCheckpoint(checkpoint));
+  CROWDRL_ASSIGN_OR_RETURN(const CommandCheckpoint loaded,
+                           LoadCommandCheckpoint(context, checkpoint_or_dir, extra));
+  const std::string& checkpoint = loaded.resolved.path;
   Scene scene;
-  CROWDRL_ASSIGN_OR_RETURN(scene.config, ResolveRunConfig(context, extra, &loaded.config));
+  scene.config = loaded.contents.config;
   torch::set_num_threads(1);
-  scene.policy = std::make_unique<policy::LearnedRobotPolicy>(loaded.net);
+  scene.policy = std::make_unique<policy::LearnedRobotPolicy>(loaded.contents.net);
   // "<run directory>/<checkpoint file>": enough to tell runs apart.
   const std::filesystem::path path(checkpoint);
   scene.label = (path.parent_path().parent_path().filename() / path.filename()).string();

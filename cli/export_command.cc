@@ -15,6 +15,7 @@
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "cli/checkpoint_config.h"
 #include "cli/commands.h"
 #include "cli/flags.h"
 #include "common/status_macros.h"
@@ -36,23 +37,20 @@ absl::Status RunExport(const CommandContext& context) {
     return absl::InvalidArgumentError(
         "--checkpoint brings its own config; change it with --set, not --config");
   }
-  CROWDRL_ASSIGN_OR_RETURN(const experiments::ResolvedCheckpoint resolved,
-                           experiments::ResolveCheckpoint(given));
+  CROWDRL_ASSIGN_OR_RETURN(const CommandCheckpoint source,
+                           LoadCommandCheckpoint(context, given, {}));
+  const experiments::ResolvedCheckpoint& resolved = source.resolved;
+  const learner::CheckpointContents& loaded = source.contents;
   if (resolved.path == out) {
     return absl::InvalidArgumentError(
         absl::StrCat("--out ", out, " is the checkpoint itself; write a copy elsewhere"));
   }
-  CROWDRL_ASSIGN_OR_RETURN(learner::CheckpointContents loaded,
-                           learner::LoadCheckpoint(resolved.path));
-  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config,
-                           ResolveRunConfig(context, {}, &loaded.config));
   // The weights must fit the network the new config builds: loading the
   // checkpoint into it checks every parameter's name and shape.
-  CROWDRL_ASSIGN_OR_RETURN(policy::ActorCritic net, policy::MakeNetwork(config));
-  CROWDRL_RETURN_IF_ERROR(policy::CheckSlotSize(config.env(), loaded.net));
+  CROWDRL_ASSIGN_OR_RETURN(policy::ActorCritic net, policy::MakeNetwork(loaded.config));
   CROWDRL_RETURN_IF_ERROR(learner::LoadCheckpoint(resolved.path, &net).status());
   CROWDRL_RETURN_IF_ERROR(learner::SaveCheckpoint(
-      out, config, loaded.counters, net, /*optimizer=*/nullptr, /*generator=*/nullptr,
+      out, loaded.config, loaded.counters, net, /*optimizer=*/nullptr, /*generator=*/nullptr,
       loaded.return_stats ? &*loaded.return_stats : nullptr));
   std::fprintf(stderr, "crowdrl export: %s (%s, update %lld) -> %s%s%s\n",
                resolved.path.c_str(), resolved.Describe().c_str(),
