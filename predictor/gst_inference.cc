@@ -64,8 +64,7 @@ float Centre(float* x, int n) {
 GstInference::Dense GstInference::MakeDense(const torch::Tensor& weight, const torch::Tensor& bias) {
   Dense d;
   d.wt = weight.detach().to(torch::kFloat32).t().contiguous().clone();
-  d.bias = bias.defined() ? bias.detach().to(torch::kFloat32).contiguous().clone()
-                          : torch::zeros({weight.size(0)});
+  d.bias = bias.detach().to(torch::kFloat32).contiguous().clone();
   return d;
 }
 
