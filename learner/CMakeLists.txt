@@ -9,7 +9,7 @@ target_link_libraries(crowdrl_learner_service
          absl::time
   PRIVATE absl::strings absl::str_format crowdrl_warnings)
 
-add_library(crowdrl_learner batch_assembler.cc best_checkpoint.cc checkpoint.cc learner.cc learner_files.cc
+add_library(crowdrl_learner batch_assembler.cc best_checkpoint.cc checkpoint.cc flat_adam.cc learner.cc learner_files.cc
   local_trainer.cc op_profile.cc ppo.cc
   validation.cc)
 add_library(crowdrl::learner ALIAS crowdrl_learner)

@@ -23,16 +23,6 @@ struct ShardLoss {
          clip_fraction = 0.0;
 };
 
-void CopyWeightsAndZeroGrads(policy::ActorCritic& from, policy::ActorCritic& to) {
-  torch::NoGradGuard no_grad;
-  const std::vector<torch::Tensor> src = from->parameters();
-  const std::vector<torch::Tensor> dst = to->parameters();
-  for (size_t i = 0; i < src.size(); ++i) {
-    dst[i].copy_(src[i]);
-    if (dst[i].grad().defined()) dst[i].mutable_grad().zero_();
-  }
-}
-
 // Forward, loss and backward of the envs `idx` of the batch on `net`; the
 // loss is scaled by `weight` (the shard's share of the minibatch), so the
 // shards' gradients sum to the minibatch's.
@@ -135,9 +125,14 @@ PpoLearner::PpoLearner(policy::ActorCritic net, const v1::PpoConfig& config, uin
     : net_(std::move(net)),
       config_(config),
       generator_(at::make_generator<at::CPUGeneratorImpl>(seed)) {
-  for (int k = 1; k < threads; ++k) replicas_.emplace_back(net_->dims());
+  for (int k = 1; k < threads; ++k) {
+    replicas_.emplace_back(net_->dims());
+    replica_flat_.push_back(std::make_unique<FlatParameters>(replicas_.back()->parameters()));
+  }
+  flat_ = std::make_unique<FlatParameters>(net_->parameters());
   optimizer_ = std::make_unique<torch::optim::Adam>(
       net_->parameters(), torch::optim::AdamOptions(config_.lr()).eps(config_.adam_eps()));
+  adam_ = std::make_unique<FlatAdam>(flat_.get(), optimizer_.get());
   if (config_.return_scaling()) {
     scaler_.emplace(config_.gamma(), config_.return_scaling_clip());
   }
@@ -164,51 +159,14 @@ void PpoLearner::SetLearningRate(double lr) {
   }
 }
 
-PpoLearner::Snapshot PpoLearner::TakeSnapshot() {
-  torch::NoGradGuard no_grad;
-  Snapshot s;
-  auto& state = optimizer_->state();
-  for (const torch::Tensor& p : net_->parameters()) {
-    s.params.push_back(p.detach().clone());
-    Snapshot::Moments m;
-    const auto it = state.find(c10::guts::to_string(p.unsafeGetTensorImpl()));
-    if (it != state.end()) {
-      const auto& adam = static_cast<const torch::optim::AdamParamState&>(*it->second);
-      m.present = true;
-      m.step = adam.step();
-      m.exp_avg = adam.exp_avg().clone();
-      m.exp_avg_sq = adam.exp_avg_sq().clone();
-    }
-    s.moments.push_back(std::move(m));
-  }
-  return s;
-}
-
-void PpoLearner::Restore(const Snapshot& s) {
-  torch::NoGradGuard no_grad;
-  auto& state = optimizer_->state();
-  const std::vector<torch::Tensor> params = net_->parameters();
-  for (size_t i = 0; i < params.size(); ++i) {
-    params[i].copy_(s.params[i]);
-    if (params[i].grad().defined()) params[i].mutable_grad().zero_();
-    const std::string key = c10::guts::to_string(params[i].unsafeGetTensorImpl());
-    const Snapshot::Moments& m = s.moments[i];
-    if (!m.present) {
-      state.erase(key);
-      continue;
-    }
-    auto& adam = static_cast<torch::optim::AdamParamState&>(*state.at(key));
-    adam.step(m.step);
-    adam.exp_avg().copy_(m.exp_avg);
-    adam.exp_avg_sq().copy_(m.exp_avg_sq);
-  }
-}
-
 PpoStats PpoLearner::Update(const RolloutBatch& batch) {
   const auto start = std::chrono::steady_clock::now();
+  // Whatever a checkpoint load put in place joins the flat buffers.
+  adam_->Attach();
+  for (auto& replica : replica_flat_) replica->Attach();
   // Weights and Adam state before the update, to undo it if it goes
-  // non-finite (a copy of ~3x the parameters: ~2 MB for lite).
-  const Snapshot before = TakeSnapshot();
+  // non-finite (a copy of 3x the parameters: ~2 MB for lite).
+  const FlatAdam::Snapshot before = adam_->Take();
   const int64_t steps = batch.steps();
   const int64_t envs = batch.envs();
   net_->train();
@@ -240,7 +198,7 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
       const std::vector<torch::Tensor> shards =
           idx.chunk(std::min<int64_t>(threads(), n), 0);
       std::vector<ShardLoss> losses(shards.size());
-      optimizer_->zero_grad();
+      flat_->grads().zero_();
       std::vector<std::exception_ptr> errors(shards.size());
       // LibTorch's intra-op (OpenMP) thread count is per thread: a new thread
       // starts at the library default, not at what this thread was set to.
@@ -251,7 +209,11 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
         try {
           if (k > 0) torch::set_num_threads(intra_op_threads);
           policy::ActorCritic& net = k == 0 ? net_ : replicas_[k - 1];
-          if (k > 0) CopyWeightsAndZeroGrads(net_, net);
+          if (k > 0) {
+            torch::NoGradGuard no_grad;
+            replica_flat_[k - 1]->values().copy_(flat_->values());
+            replica_flat_[k - 1]->grads().zero_();
+          }
           losses[k] = ShardForwardBackward(
               net, batch, obs, starts, advantages, adv.returns, shards[k],
               static_cast<double>(shards[k].size(0)) / static_cast<double>(n), config_);
@@ -271,25 +233,12 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
       double grad_norm = 0.0;
       {
         RECORD_USER_SCOPE("ppo.optimizer");
-        if (shards.size() > 1) {
-          torch::NoGradGuard no_grad;
-          const std::vector<torch::Tensor> main = net_->parameters();
-          for (size_t k = 1; k < shards.size(); ++k) {
-            const std::vector<torch::Tensor> other = replicas_[k - 1]->parameters();
-            for (size_t i = 0; i < main.size(); ++i) {
-              if (!other[i].grad().defined()) continue;
-              if (main[i].grad().defined()) {
-                main[i].mutable_grad().add_(other[i].grad());
-              } else {
-                main[i].mutable_grad() = other[i].grad().clone();
-              }
-            }
-          }
+        for (size_t k = 1; k < shards.size(); ++k) {
+          flat_->grads().add_(replica_flat_[k - 1]->grads());
         }
-        grad_norm =
-            torch::nn::utils::clip_grad_norm_(net_->parameters(), config_.max_grad_norm());
+        grad_norm = adam_->GradNorm();
         if (!std::isfinite(minibatch_loss) || !std::isfinite(grad_norm)) {
-          Restore(before);
+          adam_->Restore(before);
           PpoStats skipped;
           skipped.skipped = true;
           skipped.skip_reason = absl::StrCat("epoch ", epoch, " minibatch ", m, ": loss ",
@@ -301,7 +250,7 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           return skipped;
         }
-        optimizer_->step();
+        adam_->ClipAndStep(grad_norm, config_.max_grad_norm());
       }
       for (const ShardLoss& l : losses) {
         stats.policy_loss += l.policy_loss;

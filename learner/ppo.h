@@ -17,6 +17,7 @@
 #include <torch/torch.h>
 
 #include "crowdrl/v1/config.pb.h"
+#include "learner/flat_adam.h"
 #include "learner/return_scaler.h"
 #include "learner/update_stats.h"
 #include "policy/networks.h"
@@ -107,19 +108,10 @@ class PpoLearner {
   at::Generator generator_;
   std::optional<ReturnScaler> scaler_;
   std::vector<policy::ActorCritic> replicas_;  // threads - 1 copies of net_
-
-  // Deep copies of the weights and of Adam's per-parameter state.
-  struct Snapshot {
-    struct Moments {
-      bool present = false;
-      int64_t step = 0;
-      torch::Tensor exp_avg, exp_avg_sq;
-    };
-    std::vector<torch::Tensor> params;
-    std::vector<Moments> moments;
-  };
-  Snapshot TakeSnapshot();
-  void Restore(const Snapshot& snapshot);
+  // net_'s and the replicas' parameters in flat buffers; Adam on net_'s.
+  std::unique_ptr<FlatParameters> flat_;
+  std::vector<std::unique_ptr<FlatParameters>> replica_flat_;
+  std::unique_ptr<FlatAdam> adam_;
 };
 
 }  // namespace crowdrl::learner

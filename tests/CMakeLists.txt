@@ -60,7 +60,7 @@ crowdrl_test(server_test unit
        absl::strings)
 crowdrl_test(learner_test unit
   SOURCES policy/networks_test.cc policy/gru_sequence_test.cc policy/rollout_test.cc
-          policy/blas_guard_test.cc learner/ppo_test.cc
+          policy/blas_guard_test.cc learner/ppo_test.cc learner/flat_adam_test.cc
           learner/checkpoint_test.cc learner/batch_assembler_test.cc
   LIBS crowdrl_learner crowdrl_policy crowdrl_common)
 crowdrl_test(predictor_test unit
