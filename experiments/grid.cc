@@ -10,6 +10,7 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "common/proto_json.h"
 #include "experiments/results.h"
 
 namespace crowdrl::experiments {
@@ -143,9 +144,9 @@ CellState InspectCell(const std::string& cell_dir, int64_t budget_env_steps) {
   if (NewestCheckpoint(cell_dir).empty()) return CellState::kNew;
   // A finished run: its summary says "ok" and the budget was reached. A run
   // stopped by a signal also writes "ok", with fewer env steps.
-  const absl::StatusOr<JsonObject> summary = ReadJsonObject(cell_dir + "/summary.json");
-  if (summary.ok() && summary->String("status") == "ok" &&
-      summary->Number("env_steps") >= static_cast<double>(budget_env_steps)) {
+  v1::RunSummary summary;
+  if (ReadProtoJson(cell_dir + "/summary.json", &summary).ok() && summary.status() == "ok" &&
+      summary.env_steps() >= static_cast<double>(budget_env_steps)) {
     return CellState::kTrained;
   }
   return CellState::kPartial;

@@ -20,6 +20,7 @@
 #include "experiments/grid.h"
 #include "experiments/paper_tables.h"
 #include "experiments/report_parts.h"
+#include "common/proto_json.h"
 #include "experiments/results.h"
 #include "experiments/svg.h"
 
@@ -70,8 +71,9 @@ absl::StatusOr<Run> ReadRun(const std::string& dir) {
     CROWDRL_ASSIGN_OR_RETURN(run.curves, ReadCurves(dir + "/curves.csv"));
   }
   if (fs::exists(dir + "/summary.json")) {
-    CROWDRL_ASSIGN_OR_RETURN(const JsonObject summary, ReadJsonObject(dir + "/summary.json"));
-    run.env_steps = summary.Number("env_steps");
+    v1::RunSummary summary;
+    CROWDRL_RETURN_IF_ERROR(ReadProtoJson(dir + "/summary.json", &summary));
+    run.env_steps = summary.env_steps();
   }
   if (run.curves.has_value() && run.curves->columns.count("wall_time_s") &&
       !run.curves->columns["wall_time_s"].empty()) {

@@ -14,46 +14,8 @@
 #include "common/files.h"
 #include "common/proto_json.h"
 #include "common/status_macros.h"
-#include "google/protobuf/util/json_util.h"
 
 namespace crowdrl::experiments {
-
-double JsonObject::Number(const std::string& key) const {
-  const auto it = s_.fields().find(key);
-  if (it == s_.fields().end() || !it->second.has_number_value()) return std::nan("");
-  return it->second.number_value();
-}
-
-std::string JsonObject::String(const std::string& key) const {
-  const auto it = s_.fields().find(key);
-  if (it == s_.fields().end() || !it->second.has_string_value()) return "";
-  return it->second.string_value();
-}
-
-std::vector<JsonObject> JsonObject::Objects(const std::string& key) const {
-  std::vector<JsonObject> out;
-  const auto it = s_.fields().find(key);
-  if (it == s_.fields().end() || !it->second.has_list_value()) return out;
-  for (const google::protobuf::Value& v : it->second.list_value().values()) {
-    if (v.has_struct_value()) out.emplace_back(v.struct_value());
-  }
-  return out;
-}
-
-absl::StatusOr<JsonObject> ParseJsonObject(const std::string& text, const std::string& source) {
-  google::protobuf::Struct s;
-  const auto status = google::protobuf::util::JsonStringToMessage(text, &s);
-  if (!status.ok()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source, ": not a JSON object: ", std::string(status.message())));
-  }
-  return JsonObject(std::move(s));
-}
-
-absl::StatusOr<JsonObject> ReadJsonObject(const std::string& path) {
-  CROWDRL_ASSIGN_OR_RETURN(const std::string text, ReadFileToString(path));
-  return ParseJsonObject(text, path);
-}
 
 const char* MetricJsonKey(Metric m) {
   switch (m) {
@@ -253,9 +215,10 @@ absl::StatusOr<ResolvedCheckpoint> ResolveCheckpoint(const std::string& path) {
   const std::string best = path + "/checkpoints/best.pt";
   if (std::filesystem::is_regular_file(best, ec)) {
     std::string selected_by = "training_return";
-    if (absl::StatusOr<JsonObject> info = ReadJsonObject(path + "/checkpoints/best.json");
-        info.ok() && !info->String("selected_by").empty()) {
-      selected_by = info->String("selected_by");
+    v1::BestCheckpointInfo info;
+    if (ReadProtoJson(path + "/checkpoints/best.json", &info).ok() &&
+        !info.selected_by().empty()) {
+      selected_by = info.selected_by();
     }
     return ResolvedCheckpoint{best, "best", selected_by};
   }

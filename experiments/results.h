@@ -14,30 +14,8 @@
 #include "absl/status/statusor.h"
 #include "crowdrl/v1/results.pb.h"
 #include "env/evaluate.h"
-#include "google/protobuf/struct.pb.h"
 
 namespace crowdrl::experiments {
-
-// A parsed JSON object (protobuf's Struct: numbers are doubles).
-class JsonObject {
- public:
-  JsonObject() = default;
-  explicit JsonObject(google::protobuf::Struct s) : s_(std::move(s)) {}
-  bool Has(const std::string& key) const { return s_.fields().contains(key); }
-  // NaN when absent, null or not a number.
-  double Number(const std::string& key) const;
-  // "" when absent or not a string.
-  std::string String(const std::string& key) const;
-  // The elements of an array of objects (empty when absent).
-  std::vector<JsonObject> Objects(const std::string& key) const;
-  const google::protobuf::Struct& proto() const { return s_; }
-
- private:
-  google::protobuf::Struct s_;
-};
-
-absl::StatusOr<JsonObject> ParseJsonObject(const std::string& text, const std::string& source);
-absl::StatusOr<JsonObject> ReadJsonObject(const std::string& path);
 
 // The metrics of one evaluation at one human count, as in eval.json. Rates
 // and ITR in [0, 1]; NaN where undefined (NT/PL without successes, SD

@@ -5,7 +5,8 @@ add_library(crowdrl_learner_service chunk_validation.cc hub.cc learner_metrics.c
   best_tracker.cc return_scaler.cc run_directory.cc server.cc policy_stream.cc)
 target_include_directories(crowdrl_learner_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_learner_service
-  PUBLIC crowdrl_common crowdrl_proto absl::status absl::statusor absl::synchronization
+  PUBLIC crowdrl_common crowdrl_proto crowdrl_results_proto absl::status absl::statusor
+         absl::synchronization
          absl::time
   PRIVATE absl::strings absl::str_format crowdrl_warnings)
 

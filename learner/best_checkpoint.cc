@@ -69,10 +69,10 @@ absl::Status BestCheckpoint::AfterUpdate(policy::ActorCritic net,
 absl::Status BestCheckpoint::MaybeWriteByReturn(policy::ActorCritic net,
                                                 const TrainingCounters& counters) {
   if (!by_return_.TakeImprovement()) return absl::OkStatus();
-  return Write(net, counters, [this](JsonWriter& json) {
-    json.Field("selected_by", std::string("training_return"))
-        .Field("mean_return", by_return_.best())
-        .Field("window", by_return_.window());
+  return Write(net, counters, [this](v1::BestCheckpointInfo* info) {
+    info->set_selected_by("training_return");
+    info->set_mean_return(by_return_.best());
+    info->set_window(by_return_.window());
   });
 }
 
@@ -112,39 +112,37 @@ absl::Status BestCheckpoint::FinishValidation(bool wait) {
                m.timeout_rate, m.episodes, v.seconds, improved ? "; the best so far" : "");
   if (!improved) return absl::OkStatus();
   best_validation_ = score;
-  return Write(v.net, v.counters, [this, &m](JsonWriter& json) {
-    json.Field("selected_by", std::string("validation"))
-        .Field("validation_success_rate", m.success_rate)
-        .Field("validation_collision_rate", m.collision_rate)
-        .Field("validation_timeout_rate", m.timeout_rate)
-        .Field("validation_mean_return", m.mean_return)
-        .Field("validation_cases", validator_.cases())
-        .Key("validation_first_seed").Int(validator_.first_seed());
+  return Write(v.net, v.counters, [this, &m](v1::BestCheckpointInfo* info) {
+    info->set_selected_by("validation");
+    info->set_validation_success_rate(m.success_rate);
+    info->set_validation_collision_rate(m.collision_rate);
+    info->set_validation_timeout_rate(m.timeout_rate);
+    info->set_validation_mean_return(m.mean_return);
+    info->set_validation_cases(validator_.cases());
+    info->set_validation_first_seed(validator_.first_seed());
   });
 }
 
 absl::Status BestCheckpoint::Write(policy::ActorCritic net, const TrainingCounters& counters,
-                                   const std::function<void(JsonWriter&)>& score) {
+                                   const std::function<void(v1::BestCheckpointInfo*)>& score) {
   // Weights only: what eval and render need.
   CROWDRL_RETURN_IF_ERROR(
       SaveCheckpoint(dir_.best_weights(), config_, counters, net, nullptr, nullptr));
   update_ = counters.updates;
-  JsonWriter json;
-  json.BeginObject()
-      .Key("update").Int(counters.updates)
-      .Key("env_steps").Int(counters.env_steps);
-  score(json);
-  json.EndObject();
-  return dir_.WriteBestInfo(json.str() + "\n");
+  v1::BestCheckpointInfo info;
+  info.set_update(static_cast<int32_t>(counters.updates));
+  info.set_env_steps(static_cast<double>(counters.env_steps));
+  score(&info);
+  return dir_.WriteBestInfo(info);
 }
 
-void BestCheckpoint::AddSummaryFields(JsonWriter& json) const {
-  json.Key("best_checkpoint_update").Int(update_)
-      .Field("best_selected_by", by_validation() ? "validation" : "training_return")
-      .Field("best_mean_return",
-             update_ >= 0 && !by_validation() ? by_return_.best() : std::nan(""))
-      .Field("best_validation_success_rate",
-             best_validation_.has_value() ? best_validation_->success_rate : std::nan(""));
+void BestCheckpoint::AddSummaryFields(v1::RunSummary* summary) const {
+  summary->set_best_checkpoint_update(static_cast<int32_t>(update_));
+  summary->set_best_selected_by(by_validation() ? "validation" : "training_return");
+  if (update_ >= 0 && !by_validation()) summary->set_best_mean_return(by_return_.best());
+  if (best_validation_.has_value()) {
+    summary->set_best_validation_success_rate(best_validation_->success_rate);
+  }
 }
 
 }  // namespace crowdrl::learner

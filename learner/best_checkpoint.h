@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "absl/status/status.h"
-#include "common/json_writer.h"
 #include "crowdrl/v1/config.pb.h"
 #include "crowdrl/v1/learner.pb.h"
+#include "crowdrl/v1/results.pb.h"
 #include "learner/best_tracker.h"
 #include "learner/checkpoint.h"
 #include "learner/run_directory.h"
@@ -58,7 +58,7 @@ class BestCheckpoint {
   // The update best.pt holds (-1: none yet).
   int64_t update() const { return update_; }
   // summary.json's best_* fields.
-  void AddSummaryFields(JsonWriter& json) const;
+  void AddSummaryFields(v1::RunSummary* summary) const;
 
  private:
   absl::Status MaybeWriteByReturn(policy::ActorCritic net,
@@ -69,7 +69,7 @@ class BestCheckpoint {
   // the selection); both atomic, so a reader sees a complete pair or the
   // previous one.
   absl::Status Write(policy::ActorCritic net, const TrainingCounters& counters,
-                     const std::function<void(JsonWriter&)>& score);
+                     const std::function<void(v1::BestCheckpointInfo*)>& score);
 
   const v1::RunConfig& config_;
   const RunDirectory& dir_;

@@ -6,10 +6,11 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "common/files.h"
-#include "common/json_writer.h"
+#include "common/proto_json.h"
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
@@ -21,6 +22,11 @@ namespace crowdrl::learner {
 namespace {
 
 using Clock = SteadyClock;
+
+// summary.json's 32-bit counts (results.proto), saturating.
+int32_t Count32(int64_t v) {
+  return static_cast<int32_t>(std::clamp<int64_t>(v, 0, std::numeric_limits<int32_t>::max()));
+}
 
 }  // namespace
 
@@ -181,38 +187,36 @@ absl::Status Learner::WriteCheckpoint() {
 absl::Status Learner::WriteSummary(const absl::Status& run_status) {
   const HubCounters hub = hub_->counters();
   const double wall = SecondsSince(start_);
-  JsonWriter json;
-  json.BeginObject()
-      .Field("status", run_status.ok() ? std::string("ok") : run_status.ToString())
-      .Field("mode", config_.distributed().mode())
-      .Key("updates").Int(counters_.updates)
-      .Key("env_steps").Int(counters_.env_steps)
-      .Key("policy_version").Int(counters_.policy_version)
-      .Field("resumed", resumed_)
-      .Field("wall_time_s", wall)
-      .Field("env_steps_per_s", (counters_.env_steps - start_env_steps_) / std::max(1e-9, wall))
-      .Key("chunks_received").Int(hub.chunks_received)
-      .Key("bytes_received").Int(hub.bytes_received)
-      .Key("chunks_used").Int(chunks_used_)
-      .Key("chunks_partly_used").Int(assembler_.partial_chunks())
-      .Key("chunks_unused_at_stop").Int(static_cast<long long>(assembler_.pending_chunks()))
-      .Key("leases_granted").Int(hub.leases_granted)
-      .Key("leases_expired").Int(hub.leases_expired)
-      .Key("leases_evicted").Int(hub.leases_evicted)
-      .Key("registers_refused").Int(hub.registers_refused)
-      .Key("seed_streams_reused").Int(hub.seed_streams_reused)
-      .Field("last_checkpoint", last_checkpoint_);
-  best_.AddSummaryFields(json);
-  json.Key("dropped").BeginObject();
-  for (const auto& [reason, count] : dropped_) json.Key(reason).Int(count);
-  json.EndObject().Key("rejected").BeginObject();
-  for (const auto& [reason, count] : hub.rejected_by_reason) json.Key(reason).Int(count);
-  json.EndObject().Key("unauthenticated").BeginObject();
-  for (const auto& [reason, count] : hub.unauthenticated_by_reason) json.Key(reason).Int(count);
-  json.EndObject().Key("streams_cut").BeginObject();
-  for (const auto& [reason, count] : hub.streams_cut_by_reason) json.Key(reason).Int(count);
-  json.EndObject().EndObject();
-  return WriteFileAtomically(dir_.summary(), json.str() + "\n");
+  v1::RunSummary s;
+  s.set_status(run_status.ok() ? std::string("ok") : run_status.ToString());
+  s.set_mode(config_.distributed().mode());
+  s.set_updates(Count32(counters_.updates));
+  s.set_env_steps(static_cast<double>(counters_.env_steps));
+  s.set_policy_version(Count32(counters_.policy_version));
+  s.set_resumed(resumed_);
+  s.set_wall_time_s(wall);
+  s.set_env_steps_per_s(static_cast<double>(counters_.env_steps - start_env_steps_) /
+                        std::max(1e-9, wall));
+  s.set_chunks_received(Count32(hub.chunks_received));
+  s.set_bytes_received(static_cast<double>(hub.bytes_received));
+  s.set_chunks_used(Count32(chunks_used_));
+  s.set_chunks_partly_used(Count32(assembler_.partial_chunks()));
+  s.set_chunks_unused_at_stop(Count32(static_cast<int64_t>(assembler_.pending_chunks())));
+  s.set_leases_granted(Count32(hub.leases_granted));
+  s.set_leases_expired(Count32(hub.leases_expired));
+  s.set_leases_evicted(Count32(hub.leases_evicted));
+  s.set_registers_refused(Count32(hub.registers_refused));
+  s.set_seed_streams_reused(Count32(hub.seed_streams_reused));
+  s.set_last_checkpoint(last_checkpoint_);
+  best_.AddSummaryFields(&s);
+  auto by_reason = [](const auto& counts, google::protobuf::Map<std::string, int32_t>* out) {
+    for (const auto& [reason, count] : counts) (*out)[reason] = Count32(count);
+  };
+  by_reason(dropped_, s.mutable_dropped());
+  by_reason(hub.rejected_by_reason, s.mutable_rejected());
+  by_reason(hub.unauthenticated_by_reason, s.mutable_unauthenticated());
+  by_reason(hub.streams_cut_by_reason, s.mutable_streams_cut());
+  return WriteProtoJson(dir_.summary(), s);
 }
 
 }  // namespace crowdrl::learner

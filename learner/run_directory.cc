@@ -9,9 +9,8 @@
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "common/files.h"
+#include "common/proto_json.h"
 #include "common/status_macros.h"
-#include "google/protobuf/struct.pb.h"
-#include "google/protobuf/util/json_util.h"
 
 namespace crowdrl::learner {
 namespace {
@@ -143,33 +142,31 @@ absl::StatusOr<BestInfo> RunDirectory::ReadBestInfo() const {
   if (!std::filesystem::exists(best_weights())) {
     return absl::NotFoundError(absl::StrCat(best_weights(), " does not exist"));
   }
-  absl::StatusOr<std::string> text = ReadFileToString(best_info());
-  if (!text.ok()) return text.status();
-  google::protobuf::Struct info;
-  const auto& fields = info.fields();
-  auto finite = [&fields](const char* key) {
-    return fields.contains(key) && std::isfinite(fields.at(key).number_value());
-  };
-  if (!google::protobuf::util::JsonStringToMessage(*text, &info).ok() || !finite("update")) {
-    return absl::DataLossError(absl::StrCat(best_info(), ": no update"));
+  v1::BestCheckpointInfo info;
+  if (absl::Status read = ReadProtoJson(best_info(), &info); !read.ok()) {
+    if (absl::IsNotFound(read)) return read;
+    return absl::DataLossError(read.message());
   }
+  if (!info.has_update()) return absl::DataLossError(absl::StrCat(best_info(), ": no update"));
+  auto finite = [](bool has, double v) { return has && std::isfinite(v); };
   BestInfo best;
-  best.update = static_cast<int64_t>(fields.at("update").number_value());
-  const bool by_validation = fields.contains("selected_by") &&
-                             fields.at("selected_by").string_value() == "validation";
-  if (by_validation && finite("validation_success_rate") && finite("validation_mean_return")) {
-    best.validation = ValidationScore{fields.at("validation_success_rate").number_value(),
-                                      fields.at("validation_mean_return").number_value()};
-  } else if (!by_validation && finite("mean_return")) {
-    best.mean_return = fields.at("mean_return").number_value();
+  best.update = info.update();
+  const bool by_validation = info.selected_by() == "validation";
+  if (by_validation &&
+      finite(info.has_validation_success_rate(), info.validation_success_rate()) &&
+      finite(info.has_validation_mean_return(), info.validation_mean_return())) {
+    best.validation =
+        ValidationScore{info.validation_success_rate(), info.validation_mean_return()};
+  } else if (!by_validation && finite(info.has_mean_return(), info.mean_return())) {
+    best.mean_return = info.mean_return();
   } else {
     return absl::DataLossError(absl::StrCat(best_info(), ": no finite score of its selected_by"));
   }
   return best;
 }
 
-absl::Status RunDirectory::WriteBestInfo(const std::string& json) const {
-  return WriteFileAtomically(best_info(), json);
+absl::Status RunDirectory::WriteBestInfo(const v1::BestCheckpointInfo& info) const {
+  return WriteProtoJson(best_info(), info);
 }
 
 }  // namespace crowdrl::learner

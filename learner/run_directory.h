@@ -22,6 +22,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "common/file_lock.h"
+#include "crowdrl/v1/results.pb.h"
 #include "learner/best_tracker.h"
 #include "learner/update_stats.h"
 
@@ -102,7 +103,7 @@ class RunDirectory {
   // DATA_LOSS for one without a finite score of its selection's kind.
   absl::StatusOr<BestInfo> ReadBestInfo() const;
   // best.json, atomically; call after best.pt is in place.
-  absl::Status WriteBestInfo(const std::string& json) const;
+  absl::Status WriteBestInfo(const v1::BestCheckpointInfo& info) const;
 
  private:
   std::string root_;

@@ -57,8 +57,13 @@ inline std::vector<google::protobuf::Value> ActorSummaries(const std::string& di
   return out;
 }
 
+// A number; also one written as a string, as proto3 JSON writes 64-bit
+// integers (summary.json's counters).
 inline double Num(const google::protobuf::Value& v, const std::string& key) {
-  return Field(v, key).number_value();
+  const google::protobuf::Value& f = Field(v, key);
+  double parsed = 0;
+  if (f.has_string_value() && absl::SimpleAtod(f.string_value(), &parsed)) return parsed;
+  return f.number_value();
 }
 
 }  // namespace crowdrl::testing

@@ -91,8 +91,8 @@ TEST(RunDirectoryTest, StateRoundTripsAndABrokenFileIsNamed) {
 TEST(RunDirectoryTest, BestInfoNeedsBestWeightsAndAScoreOfItsKind) {
   RunDirectory dir(testing::MakeTempDir("run_dir_best"));
   ASSERT_TRUE(dir.Acquire().ok());
-  ASSERT_TRUE(dir.WriteBestInfo(R"({"update": 5, "selected_by": "validation",
-      "validation_success_rate": 0.8, "validation_mean_return": 12.5})").ok());
+  Write(dir.best_info(), R"({"update": 5, "selected_by": "validation",
+      "validation_success_rate": 0.8, "validation_mean_return": 12.5})");
   EXPECT_TRUE(absl::IsNotFound(dir.ReadBestInfo().status())) << "no best.pt beside it";
   Write(dir.best_weights(), "weights");
   absl::StatusOr<BestInfo> by_validation = dir.ReadBestInfo();
@@ -102,17 +102,32 @@ TEST(RunDirectoryTest, BestInfoNeedsBestWeightsAndAScoreOfItsKind) {
   EXPECT_DOUBLE_EQ(by_validation->validation->success_rate, 0.8);
   EXPECT_FALSE(by_validation->mean_return.has_value());
 
-  ASSERT_TRUE(dir.WriteBestInfo(R"({"update": 9, "selected_by": "training_return",
-      "mean_return": -3.0})").ok());
+  Write(dir.best_info(), R"({"update": 9, "selected_by": "training_return",
+      "mean_return": -3.0})");
   absl::StatusOr<BestInfo> by_return = dir.ReadBestInfo();
   ASSERT_TRUE(by_return.ok());
   EXPECT_DOUBLE_EQ(*by_return->mean_return, -3.0);
 
-  ASSERT_TRUE(dir.WriteBestInfo(R"({"update": 9, "selected_by": "validation",
-      "mean_return": -3.0})").ok());
+  Write(dir.best_info(), R"({"update": 9, "selected_by": "validation",
+      "mean_return": -3.0})");
   EXPECT_EQ(dir.ReadBestInfo().status().code(), absl::StatusCode::kDataLoss);
-  ASSERT_TRUE(dir.WriteBestInfo("not json").ok());
+  Write(dir.best_info(), R"({"selected_by": "training_return", "mean_return": -3.0})");
+  EXPECT_EQ(dir.ReadBestInfo().status().code(), absl::StatusCode::kDataLoss) << "no update";
+  Write(dir.best_info(), "not json");
   EXPECT_EQ(dir.ReadBestInfo().status().code(), absl::StatusCode::kDataLoss);
+
+  // What the learner writes reads back.
+  v1::BestCheckpointInfo info;
+  info.set_update(12);
+  info.set_env_steps(5760);
+  info.set_selected_by("validation");
+  info.set_validation_success_rate(0.5);
+  info.set_validation_mean_return(1.5);
+  ASSERT_TRUE(dir.WriteBestInfo(info).ok());
+  absl::StatusOr<BestInfo> written = dir.ReadBestInfo();
+  ASSERT_TRUE(written.ok()) << written.status();
+  EXPECT_EQ(written->update, 12);
+  EXPECT_DOUBLE_EQ(written->validation->mean_return, 1.5);
 }
 
 TEST(RunDirectoryTest, OneLearnerAtATime) {
