@@ -1,7 +1,6 @@
 #include "learner/flat_adam.h"
 
-#include <c10/util/string_utils.h>
-
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
