@@ -17,5 +17,6 @@ add_library(crowdrl::actor ALIAS crowdrl_actor)
 target_include_directories(crowdrl_actor PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_actor
   PUBLIC absl::status
-  PRIVATE crowdrl_actor_session crowdrl_policy crowdrl_config crowdrl_env crowdrl_common crowdrl_proto torch
+  PRIVATE crowdrl_actor_session crowdrl_policy crowdrl_config crowdrl_env crowdrl_common crowdrl_proto
+          crowdrl_results_proto torch
           absl::strings absl::str_format absl::synchronization crowdrl_warnings)

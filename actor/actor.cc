@@ -17,15 +17,17 @@
 #include "actor/learner_client.h"
 #include "actor/weights_mailbox.h"
 #include "common/files.h"
-#include "common/json_writer.h"
 #include "common/metrics.h"
 #include "common/mutex.h"
+#include "common/proto_json.h"
 #include "common/security.h"
 #include "common/signals.h"
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "config/env_params.h"
+#include "crowdrl/v1/results.pb.h"
 #include "env/env_batch.h"
 #include "env/seeds.h"
 #include "policy/chunk_codec.h"
@@ -195,7 +197,7 @@ Resend Actor::Impl::StartSession() {
   Log(options_.actor_id,
       absl::StrFormat("registered: slot %d, seed stream %u, %d envs, learner at version %d, %s mode",
                       lease_.actor_slot(), lease_.seed_stream(), lease_.num_envs(),
-                      lease_.policy_version(), config_.distributed().mode()));
+                      lease_.policy_version(), EnumSpelling(config_.distributed().mode())));
   return resend;
 }
 
@@ -267,7 +269,7 @@ SessionEnd Actor::Impl::Stream(TrajectoryStream* stream, const Resend& resend,
     }
   }
   const double rpc_timeout = distributed().rpc_timeout_s();
-  const bool sync = config_.distributed().mode() == "sync";
+  const bool sync = config_.distributed().mode() == v1::DistributedConfig::SYNC;
   int64_t last_sent_version = -1;
   int64_t last_sent_sequence = -1;
   // Any weights do at first; in sync mode then only a version newer than the
@@ -416,26 +418,25 @@ absl::Status Actor::Impl::WriteSummary() const {
   if (options_.summary_path.empty()) return absl::OkStatus();
   const ActorStats s = stats();
   const OutboxCounts& c = s.chunks;
-  JsonWriter json;
-  json.BeginObject()
-      .Field("actor_id", options_.actor_id)
-      .Key("env_steps").Int(s.env_steps)
-      .Key("episodes").Int(s.episodes)
-      .Key("chunks_sent").Int(c.chunks_sent)
-      .Key("chunks_resent").Int(c.chunks_resent)
-      .Key("chunks_accepted").Int(c.chunks_accepted)
-      .Key("accepted_env_steps").Int(c.accepted_env_steps)
-      .Key("chunks_duplicate").Int(c.chunks_duplicate)
-      .Key("chunks_lost").Int(c.chunks_lost)
-      .Key("sessions").Int(s.sessions)
-      .Key("reconnects").Int(s.reconnects)
-      .Key("weight_updates").Int(s.weight_updates)
-      .Key("last_version").Int(s.last_version)
-      .Field("training_done", s.training_done)
-      .Key("lost_by_reason").BeginObject();
-  for (const auto& [reason, count] : c.lost_by_reason) json.Key(reason).Int(count);
-  json.EndObject().EndObject();
-  return WriteFileAtomically(options_.summary_path, json.str() + "\n");
+  v1::ActorSummary out;
+  out.set_actor_id(options_.actor_id);
+  out.set_env_steps(static_cast<double>(s.env_steps));
+  out.set_episodes(SaturatingInt32(s.episodes));
+  out.set_chunks_sent(SaturatingInt32(c.chunks_sent));
+  out.set_chunks_resent(SaturatingInt32(c.chunks_resent));
+  out.set_chunks_accepted(SaturatingInt32(c.chunks_accepted));
+  out.set_accepted_env_steps(static_cast<double>(c.accepted_env_steps));
+  out.set_chunks_duplicate(SaturatingInt32(c.chunks_duplicate));
+  out.set_chunks_lost(SaturatingInt32(c.chunks_lost));
+  out.set_sessions(SaturatingInt32(s.sessions));
+  out.set_reconnects(SaturatingInt32(s.reconnects));
+  out.set_weight_updates(SaturatingInt32(s.weight_updates));
+  out.set_last_version(SaturatingInt32(s.last_version));
+  out.set_training_done(s.training_done);
+  for (const auto& [reason, count] : c.lost_by_reason) {
+    (*out.mutable_lost_by_reason())[reason] = SaturatingInt32(count);
+  }
+  return WriteProtoJson(options_.summary_path, out);
 }
 
 Actor::Actor(ActorOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}

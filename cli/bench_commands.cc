@@ -28,6 +28,7 @@
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/env_batch.h"
@@ -84,13 +85,13 @@ absl::Status RunBenchEnv(const CommandContext& context) {
                 "(policy.kind %s) through the actor's rollout loop, auto-reset\n\n"
                 "| humans | steps | seconds | steps/s | episodes | in env (incl. predictor) | "
                 "in network |\n|---|---|---|---|---|---|---|\n",
-                config.env().predictor().c_str(), config.reward().kind().c_str(), num_envs,
-                checkpoint.c_str(), config.policy().kind().c_str());
+                EnumSpelling(config.env().predictor()).c_str(), EnumSpelling(config.reward().kind()).c_str(), num_envs,
+                checkpoint.c_str(), EnumSpelling(config.policy().kind()).c_str());
   } else {
     std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, goal-seeking "
                 "robot, auto-reset\n\n"
                 "| humans | steps | seconds | steps/s | episodes |\n|---|---|---|---|---|\n",
-                config.env().predictor().c_str(), config.reward().kind().c_str(), num_envs);
+                EnumSpelling(config.env().predictor()).c_str(), EnumSpelling(config.reward().kind()).c_str(), num_envs);
   }
   for (int humans : counts) {
     v1::RunConfig cell = config;
@@ -400,7 +401,8 @@ absl::Status RunBenchTrain(const CommandContext& context) {
                             config.ppo().num_steps() * static_cast<double>(u.size()) / sum;
       }
     }
-    row.update_threads = learner::UpdateThreads(config.ppo(), mode == "sync");
+    row.update_threads = learner::UpdateThreads(
+        config.ppo(), config.distributed().mode() == v1::DistributedConfig::SYNC);
     rows.push_back(row);
     if (StopRequested()) break;
   }

@@ -23,6 +23,7 @@
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "config/env_params.h"
 #include "env/evaluate.h"
 #include "env/robot_policy.h"
@@ -92,13 +93,13 @@ absl::Status RunEval(const CommandContext& context) {
   if (counts.empty()) counts.push_back(config.env().human_num());
   const v1::EvalConfig& ev = config.eval();
   CROWDRL_ASSIGN_OR_RETURN(const std::vector<uint32_t> seeds,
-                           env::EvaluationSeeds(ev.protocol(), ev.cases(), FirstEvalSeed(ev)));
-  CROWDRL_RETURN_IF_ERROR(env::MakeRobotPolicy(ev.robot_policy()).status());
+                           env::EvaluationSeeds(EnumSpelling(ev.protocol()), ev.cases(), FirstEvalSeed(ev)));
+  CROWDRL_RETURN_IF_ERROR(env::MakeRobotPolicy(EnumSpelling(ev.robot_policy())).status());
   const int threads = ev.threads() > 0
                           ? ev.threads()
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const std::string policy_name =
-      checkpoint.empty() ? ev.robot_policy() : absl::StrCat("checkpoint:", checkpoint);
+      checkpoint.empty() ? EnumSpelling(ev.robot_policy()) : absl::StrCat("checkpoint:", checkpoint);
   env::RobotPolicyFactory factory;
   if (checkpoint.empty()) {
     factory = [&policy_name]() {
@@ -145,8 +146,8 @@ absl::Status RunEval(const CommandContext& context) {
       "robot_policy=%s protocol=%s cases=%d first_seed=%u reward=%s predictor=%s\n\n"
       "| humans | density (1/m^2) | SR | collision | timeout | NT (s) | PL (m) "
       "| ITR (%%) | SD (m) |\n|---|---|---|---|---|---|---|---|---|\n",
-      policy_name, ev.protocol(), ev.cases(), FirstEvalSeed(ev), config.reward().kind(),
-      config.env().predictor());
+      policy_name, EnumSpelling(ev.protocol()), ev.cases(), FirstEvalSeed(ev),
+      EnumSpelling(config.reward().kind()), EnumSpelling(config.env().predictor()));
   for (size_t i = 0; i < counts.size(); ++i) {
     const env::EvalMetrics& m = results[i];
     absl::StrAppendFormat(&table, "| %d | %.3f | %.3f | %.3f | %.3f | %s | %s | %s | %s |\n",
@@ -162,12 +163,12 @@ absl::Status RunEval(const CommandContext& context) {
   if (out_path.empty()) return absl::OkStatus();
   v1::EvalResult file;
   file.set_robot_policy(policy_name);
-  file.set_protocol(ev.protocol());
+  file.set_protocol(EnumSpelling(ev.protocol()));
   file.set_cases(ev.cases());
   file.set_first_seed(FirstEvalSeed(ev));
   file.set_checkpoint_kind(checkpoint_kind);
-  file.set_reward_kind(config.reward().kind());
-  file.set_predictor(config.env().predictor());
+  file.set_reward_kind(EnumSpelling(config.reward().kind()));
+  file.set_predictor(EnumSpelling(config.env().predictor()));
   file.set_threads(threads);
   for (size_t i = 0; i < counts.size(); ++i) {
     const env::EvalMetrics& m = results[i];

@@ -22,6 +22,7 @@
 #include "cli/flags.h"
 #include "cli/output.h"
 #include "common/status_macros.h"
+#include "config/enum_spelling.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/robot_policy.h"
@@ -197,7 +198,7 @@ absl::Status RunReport(const CommandContext& context) {
                              SceneFromCheckpoint(run.checkpoint, CommandContext{}, {}));
     const v1::EvalConfig& ev = scene.config.eval();
     CROWDRL_ASSIGN_OR_RETURN(const std::vector<uint32_t> seeds,
-                             env::EvaluationSeeds(ev.protocol(), index + 1));
+                             env::EvaluationSeeds(EnumSpelling(ev.protocol()), index + 1));
     const experiments::EpisodeTrace trace = Trace(scene, seeds[index]);
     experiments::EpisodeSvgOptions o;
     o.title = absl::StrFormat("%s, test case %d (seed %u): %s after %.2f s", run.method, index,

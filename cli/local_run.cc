@@ -29,6 +29,7 @@
 #include "common/files.h"
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
+#include "config/enum_spelling.h"
 
 namespace crowdrl::cli {
 namespace {
@@ -257,7 +258,7 @@ absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config,
                            learner::Learner::Create(config, options));
   std::fprintf(stderr, "%s: learner on 127.0.0.1:%d, %d actors x %d envs, %s mode, run dir %s\n",
                prefix.c_str(), learner->port(), actors,
-               config.distributed().envs_per_actor(), config.distributed().mode().c_str(),
+               config.distributed().envs_per_actor(), EnumSpelling(config.distributed().mode()).c_str(),
                run_dir.c_str());
   LocalLauncher launcher(run_dir, learner->port(), actors, options.metrics_address);
   CROWDRL_RETURN_IF_ERROR(launcher.Start());

@@ -16,6 +16,7 @@
 #include "common/json_writer.h"
 #include "common/status_macros.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/orca_query.h"
@@ -82,7 +83,7 @@ absl::Status RunSimRollout(const CommandContext& context) {
   }
   CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig config, ResolveRunConfig(context, extra));
   CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<env::RobotPolicy> policy,
-                           env::MakeRobotPolicy(config.eval().robot_policy()));
+                           env::MakeRobotPolicy(EnumSpelling(config.eval().robot_policy())));
   env::EnvParams params = ToEnvParams(config.env());
   params.intrusion_metrics = true;
   env::CrowdEnv env(params, ToRewardParams(config.reward()));
@@ -201,7 +202,7 @@ absl::Status RunConfigCommand(const CommandContext& context) {
       "human-human self-attention A: %s\nhuman feature F: %d\n"
       "robot-human attention key K: %d\nnode embedding N: %d\nGRU hidden G: %d\n"
       "output O: %d\nparameters: %d\n",
-      d.kind, slots, d.slot_size, config.env().predictor(), d.robot_embed, d.human_embed,
+      EnumSpelling(d.kind), slots, d.slot_size, EnumSpelling(config.env().predictor()), d.robot_embed, d.human_embed,
       d.attn_size > 0 ? absl::StrFormat("%d, %d heads", d.attn_size, d.attn_heads)
                       : std::string("none"),
       d.human_feature, d.rh_key, d.node_embed, d.gru_hidden, d.output,

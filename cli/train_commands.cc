@@ -28,6 +28,7 @@
 #include "common/stopwatch.h"
 #include "common/utc_time.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "env/seeds.h"
 #include "experiments/results.h"
 #include "google/protobuf/util/message_differencer.h"
@@ -271,7 +272,7 @@ absl::Status RunLearner(const CommandContext& context) {
                "crowdrl learner: listening on %s (%s; %s mode, %d envs x %d steps per update, "
                "budget %s env steps)\n",
                address.c_str(), security_description.c_str(),
-               config.distributed().mode().c_str(), config.ppo().num_envs(),
+               EnumSpelling(config.distributed().mode()).c_str(), config.ppo().num_envs(),
                config.ppo().num_steps(), Thousands(config.ppo().total_env_steps()).c_str());
   // Last: whoever finds the address file also finds the lines above.
   CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/learner.address", address + "\n"));

@@ -5,12 +5,16 @@
 #ifndef CROWDRL_COMMON_PROTO_JSON_H_
 #define CROWDRL_COMMON_PROTO_JSON_H_
 
+#include <cstdint>
 #include <string>
 
 #include "absl/status/status.h"
 #include "google/protobuf/message.h"
 
 namespace crowdrl {
+
+// A count for a result file's int32 field: saturates instead of wrapping.
+int32_t SaturatingInt32(int64_t value);
 
 // One line of JSON, newline-terminated.
 std::string ProtoToJson(const google::protobuf::Message& message);

@@ -8,7 +8,7 @@ configure_file(default_config.cc.in ${CMAKE_CURRENT_BINARY_DIR}/default_config.c
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${PROJECT_SOURCE_DIR}/configs/default.textproto)
 
-add_library(crowdrl_config config.cc env_params.cc
+add_library(crowdrl_config config.cc enum_spelling.cc env_params.cc
   ${CMAKE_CURRENT_BINARY_DIR}/default_config.cc)
 add_library(crowdrl::config ALIAS crowdrl_config)
 target_include_directories(crowdrl_config PUBLIC ${PROJECT_SOURCE_DIR})

@@ -11,6 +11,7 @@
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
 #include "common/status_macros.h"
+#include "config/enum_spelling.h"
 #include "config/env_params.h"
 #include "env/seeds.h"
 #include "env/trajectory_predictor.h"
@@ -92,15 +93,16 @@ class Validator {
   void InRange(absl::string_view path, double v, double lo, double hi) {
     Rule(v >= lo && v <= hi, path, absl::StrCat("in [", lo, ", ", hi, "]"), v);
   }
-  void OneOf(absl::string_view path, const std::string& v,
-             const std::vector<std::string>& allowed) {
+  // A value the enum names, other than its unspecified 0 (proto3 keeps
+  // unknown numbers, and an unset field is 0).
+  template <typename E>
+  void Known(absl::string_view path, E value) {
     if (!status_.ok()) return;
-    for (const std::string& a : allowed) {
-      if (v == a) return;
-    }
+    const pb::EnumDescriptor* type = pb::GetEnumDescriptor<E>();
+    if (IsSpecifiedEnum(type, static_cast<int>(value))) return;
     status_ = absl::InvalidArgumentError(
-        absl::StrCat(path, " must be one of ", absl::StrJoin(allowed, ", "),
-                     ", got \"", v, "\""));
+        absl::StrCat(path, " must be one of ", EnumSpellings(type), ", got ",
+                     static_cast<int>(value) == 0 ? "unspecified" : EnumSpelling(value)));
   }
   void Rule(bool ok, absl::string_view path, absl::string_view rule, double v) {
     if (!status_.ok()) return;
@@ -127,10 +129,12 @@ absl::string_view DefaultConfigText();  // defined in the generated file
 
 absl::Status MergeConfigText(absl::string_view text, absl::string_view source,
                              v1::RunConfig* config) {
+  CROWDRL_ASSIGN_OR_RETURN(const std::string named,
+                           RewriteEnumSpellings(text, config->GetDescriptor(), source));
   CollectingErrors errors{std::string(source)};
   pb::TextFormat::Parser parser;
   parser.RecordErrorsTo(&errors);
-  if (!parser.MergeFromString(std::string(text), config)) {
+  if (!parser.MergeFromString(named, config)) {
     return absl::InvalidArgumentError(errors.first().empty()
                                           ? absl::StrCat(source, ": parse error")
                                           : errors.first());
@@ -186,12 +190,20 @@ absl::Status ApplyOverride(absl::string_view assignment, v1::RunConfig* config) 
       return absl::InvalidArgumentError(
           absl::StrCat("--set ", path, ": ", parts[i], " is not a message"));
     }
+    std::string unquoted = value;
+    if (unquoted.size() >= 2 && unquoted.front() == '"' && unquoted.back() == '"') {
+      unquoted = unquoted.substr(1, unquoted.size() - 2);
+    }
     if (field->type() == pb::FieldDescriptor::TYPE_STRING) {
-      std::string s = value;
-      if (s.size() >= 2 && s.front() == '"' && s.back() == '"') {
-        s = s.substr(1, s.size() - 2);
+      message->GetReflection()->SetString(message, field, unquoted);
+    } else if (field->type() == pb::FieldDescriptor::TYPE_ENUM) {
+      const pb::EnumValueDescriptor* v = FindEnumSpelling(field->enum_type(), unquoted);
+      if (v == nullptr || v->number() == 0) {
+        return absl::InvalidArgumentError(
+            absl::StrCat("--set ", path, " must be one of ",
+                         EnumSpellings(field->enum_type()), ", got \"", unquoted, "\""));
       }
-      message->GetReflection()->SetString(message, field, s);
+      message->GetReflection()->SetEnum(message, field, v);
     } else if (value.empty() ||
                !pb::TextFormat::ParseFieldValueFromString(value, field, message)) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -221,7 +233,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
            e.goal_change_period());
   }
   v.InRange("env.goal_change_chance", e.goal_change_chance(), 0, 1);
-  v.OneOf("env.predictor", e.predictor(), {"none", "const_vel", "truth", "gst"});
+  v.Known("env.predictor", e.predictor());
   v.InRange("env.predict_steps", e.predict_steps(), 1, 20);
   v.PositiveAtMost("env.arena_size", e.arena_size(), kMaxLength);
   v.Rule(e.min_start_goal_dist() >= 0 &&
@@ -262,7 +274,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.PositiveAtMost("env.humans.others_max_speed", h.others_max_speed(), kMaxSpeed);
 
   const v1::RewardConfig& r = c.reward();
-  v.OneOf("reward.kind", r.kind(), {"crowdnav", "tgrf", "adaptive"});
+  v.Known("reward.kind", r.kind());
   v.Magnitude("reward.success_reward", r.success_reward(), kMaxRewardScale);
   v.Magnitude("reward.timeout_reward", r.timeout_reward(), kMaxRewardScale);
   v.NonNegativeAtMost("reward.pred_radius", r.pred_radius(), kMaxRewardScale);
@@ -290,16 +302,16 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   v.NonNegativeAtMost("reward.adaptive.disc_weight", a.disc_weight(), kMaxRewardScale);
   v.NonNegativeAtMost("reward.adaptive.zone", a.zone(), kMaxRewardScale);
   v.NonNegativeAtMost("reward.adaptive.potential_factor", a.potential_factor(), kMaxRewardScale);
-  v.OneOf("reward.adaptive.pred_mode", a.pred_mode(), {"equation", "crowdnav"});
+  v.Known("reward.adaptive.pred_mode", a.pred_mode());
   v.NonPositiveAtLeast("reward.adaptive.crowdnav_pred_penalty", a.crowdnav_pred_penalty(),
                        -kMaxRewardScale);
   v.NonPositiveAtLeast("reward.adaptive.collision_floor", a.collision_floor(), -kMaxRewardScale);
 
   const v1::EvalConfig& ev = c.eval();
   v.InRange("eval.cases", ev.cases(), 1, 1000);
-  v.OneOf("eval.protocol", ev.protocol(), {"crowdrl", "crowdnav"});
+  v.Known("eval.protocol", ev.protocol());
   v.InRange("eval.threads", ev.threads(), 0, 256);
-  v.OneOf("eval.robot_policy", ev.robot_policy(), {"zero", "goal", "orca"});
+  v.Known("eval.robot_policy", ev.robot_policy());
   if (ev.has_first_seed()) {
     // Held-out cases stay below the training seeds.
     v.Rule(static_cast<int64_t>(ev.first_seed()) + ev.cases() <= env::kTrainSeedBase,
@@ -309,7 +321,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
            ev.first_seed());
   }
 
-  v.OneOf("policy.kind", c.policy().kind(), {"lite", "crowdnav", "dsrnn"});
+  v.Known("policy.kind", c.policy().kind());
   v.InRange("policy.init_log_std", c.policy().init_log_std(), -5, 2);
   const v1::PpoConfig& p = c.ppo();
   v.InRange("ppo.num_envs", p.num_envs(), 1, 4096);
@@ -356,7 +368,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
            static_cast<double>(first));
   }
   const v1::DistributedConfig& d = c.distributed();
-  v.OneOf("distributed.mode", d.mode(), {"sync", "async"});
+  v.Known("distributed.mode", d.mode());
   v.InRange("distributed.max_policy_lag", d.max_policy_lag(), 0, 1000);
   v.InRange("distributed.envs_per_actor", d.envs_per_actor(), 1, env::kMaxEnvsPerActor);
   v.InRange("distributed.queue_capacity", d.queue_capacity(), 1, 100000);
@@ -370,7 +382,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
   CROWDRL_RETURN_IF_ERROR(v.status());
   // Last, when everything else holds: a gst model is loaded (once per
   // process) and checked against the env it will serve.
-  if (e.predictor() == "gst") return env::PredictorFor(ToEnvParams(e)).status();
+  if (e.predictor() == v1::EnvConfig::GST) return env::PredictorFor(ToEnvParams(e)).status();
   return absl::OkStatus();
 }
 
@@ -392,10 +404,29 @@ absl::StatusOr<v1::RunConfig> OverrideRunConfig(
   return config;
 }
 
+namespace {
+
+// Enum values as their quoted spelling (`kind: "lite"`), as config files
+// write them.
+class SpellingPrinter final : public pb::TextFormat::FastFieldValuePrinter {
+ public:
+  void PrintEnum(int32_t value, const std::string& name,
+                 pb::TextFormat::BaseTextGenerator* out) const override {
+    if (name.empty()) {
+      out->PrintString(absl::StrCat(value));  // a number the enum lacks
+    } else {
+      out->PrintString(absl::StrCat("\"", absl::AsciiStrToLower(name), "\""));
+    }
+  }
+};
+
+}  // namespace
+
 std::string ConfigToText(const v1::RunConfig& config) {
   std::string out;
   pb::TextFormat::Printer printer;
   printer.SetUseShortRepeatedPrimitives(true);
+  printer.SetDefaultFieldValuePrinter(new SpellingPrinter);
   printer.PrintToString(config, &out);
   return out;
 }

@@ -2,6 +2,23 @@
 
 namespace crowdrl {
 
+namespace {
+
+env::Predictor ToEnvPredictor(v1::EnvConfig::Predictor p) {
+  switch (p) {
+    case v1::EnvConfig::NONE:
+      return env::Predictor::kNone;
+    case v1::EnvConfig::TRUTH:
+      return env::Predictor::kTruth;
+    case v1::EnvConfig::GST:
+      return env::Predictor::kGst;
+    default:  // CONST_VEL; validation rejects the rest
+      return env::Predictor::kConstVel;
+  }
+}
+
+}  // namespace
+
 env::EnvParams ToEnvParams(const v1::EnvConfig& c) {
   env::EnvParams p;
   p.time_step = c.time_step();
@@ -12,10 +29,7 @@ env::EnvParams ToEnvParams(const v1::EnvConfig& c) {
   p.end_goal_changing = c.end_goal_changing();
   p.goal_change_period = c.goal_change_period();
   p.goal_change_chance = c.goal_change_chance();
-  p.predictor = c.predictor() == "none"    ? env::Predictor::kNone
-                : c.predictor() == "truth" ? env::Predictor::kTruth
-                : c.predictor() == "gst"   ? env::Predictor::kGst
-                                           : env::Predictor::kConstVel;
+  p.predictor = ToEnvPredictor(c.predictor());
   p.predict_steps = c.predict_steps();
   p.predictor_model = c.predictor_model();
   p.arena_size = c.arena_size();
@@ -47,9 +61,17 @@ env::EnvParams ToEnvParams(const v1::EnvConfig& c) {
 
 env::RewardParams ToRewardParams(const v1::RewardConfig& c) {
   env::RewardParams p;
-  p.kind = c.kind() == "tgrf"       ? env::RewardKind::kTgrf
-           : c.kind() == "adaptive" ? env::RewardKind::kAdaptive
-                                    : env::RewardKind::kCrowdNav;
+  switch (c.kind()) {
+    case v1::RewardConfig::TGRF:
+      p.kind = env::RewardKind::kTgrf;
+      break;
+    case v1::RewardConfig::ADAPTIVE:
+      p.kind = env::RewardKind::kAdaptive;
+      break;
+    default:  // CROWDNAV; validation rejects the rest
+      p.kind = env::RewardKind::kCrowdNav;
+      break;
+  }
   p.success_reward = c.success_reward();
   p.timeout_reward = c.timeout_reward();
   p.pred_radius = c.pred_radius();
@@ -72,7 +94,7 @@ env::RewardParams ToRewardParams(const v1::RewardConfig& c) {
   p.adaptive.disc_weight = a.disc_weight();
   p.adaptive.zone = a.zone();
   p.adaptive.potential_factor = a.potential_factor();
-  p.adaptive.pred_mode = a.pred_mode() == "crowdnav"
+  p.adaptive.pred_mode = a.pred_mode() == v1::AdaptiveReward::CROWDNAV
                              ? env::AdaptivePredMode::kCrowdNav
                              : env::AdaptivePredMode::kEquation;
   p.adaptive.crowdnav_pred_penalty = a.crowdnav_pred_penalty();

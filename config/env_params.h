@@ -1,6 +1,6 @@
 // The run config as env/'s passive parameter structs (env/params.h), so that
 // env/ never sees protobuf. Precondition: the config passed
-// ValidateRunConfig (config/config.h); the enum-like strings are then known.
+// ValidateRunConfig (config/config.h); its enums then hold known values.
 #ifndef CROWDRL_CONFIG_ENV_PARAMS_H_
 #define CROWDRL_CONFIG_ENV_PARAMS_H_
 

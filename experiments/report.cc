@@ -18,6 +18,7 @@
 #include "common/status_macros.h"
 #include "common/utc_time.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "experiments/grid.h"
 #include "experiments/paper_tables.h"
 #include "experiments/report_parts.h"
@@ -88,14 +89,15 @@ absl::StatusOr<Run> ReadRun(const std::string& dir) {
 
 // "Ours" / "TGRF" / "GST + HH Attn": the paper's Table 2 method a run compares to.
 const char* Table2Family(const v1::RunConfig& c) {
-  if (c.reward().kind() == "adaptive") return "Ours";
-  if (c.reward().kind() == "tgrf") return "TGRF";
+  if (c.reward().kind() == v1::RewardConfig::ADAPTIVE) return "Ours";
+  if (c.reward().kind() == v1::RewardConfig::TGRF) return "TGRF";
   return "GST + HH Attn";
 }
 
 std::string RunDetails(const Run& run) {
   const v1::RunConfig& c = run.info.config;
-  return absl::StrFormat("%s, lr %g, seed %u", c.policy().kind(), c.ppo().lr(), c.seed());
+  return absl::StrFormat("%s, lr %g, seed %u", EnumSpelling(c.policy().kind()), c.ppo().lr(),
+                         c.seed());
 }
 
 // The run directories, grouped by method in the order given, and the grid
@@ -328,19 +330,21 @@ absl::Status EpisodesSection(Writer& w, const std::vector<Group>& groups,
 
 std::string MethodName(const v1::RunConfig& config) {
   std::string net;
-  if (config.policy().kind() == "dsrnn") {
+  if (config.policy().kind() == v1::PolicyConfig::DSRNN) {
     net = "DS-RNN";
-  } else if (config.env().predictor() == "const_vel") {
+  } else if (config.env().predictor() == v1::EnvConfig::CONST_VEL) {
     net = "Const vel + HH Attn";
-  } else if (config.env().predictor() == "truth") {
+  } else if (config.env().predictor() == v1::EnvConfig::GST) {
+    net = "GST + HH Attn";
+  } else if (config.env().predictor() == v1::EnvConfig::TRUTH) {
     net = "Truth + HH Attn";
   } else {
     net = "HH Attn, no prediction";
   }
-  if (config.reward().kind() == "tgrf") {
+  if (config.reward().kind() == v1::RewardConfig::TGRF) {
     return net == "Const vel + HH Attn" ? "TGRF" : absl::StrCat("TGRF (", net, ")");
   }
-  if (config.reward().kind() == "adaptive") return net + " With Ours";
+  if (config.reward().kind() == v1::RewardConfig::ADAPTIVE) return net + " With Ours";
   return net;
 }
 

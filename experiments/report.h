@@ -25,7 +25,7 @@ struct RunInfo {
 };
 
 // The method name of a config in the paper's vocabulary: "DS-RNN" (policy
-// dsrnn), "<Const vel|Truth> + HH Attn" (predictor const_vel / truth),
+// dsrnn), "<Const vel|GST|Truth> + HH Attn" (predictor const_vel / gst / truth),
 // "HH Attn, no prediction" (predictor none); "TGRF" for reward tgrf (with
 // the network in brackets unless it is Const vel + HH Attn), " With Ours"
 // appended for reward adaptive.

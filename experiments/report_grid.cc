@@ -14,6 +14,7 @@
 #include "common/files.h"
 #include "common/status_macros.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "experiments/grid.h"
 
 namespace crowdrl::experiments {
@@ -82,7 +83,7 @@ absl::Status GridSection(Writer& w, const std::string& dir) {
     budget = absl::StrFormat(
         " Each cell: %s, policy.kind %s, %lld env steps, lr %g, %d humans; evaluation on %d "
         "test cases.",
-        MethodName(*base), base->policy().kind(),
+        MethodName(*base), EnumSpelling(base->policy().kind()),
         static_cast<long long>(base->ppo().total_env_steps()), base->ppo().lr(),
         base->env().human_num(), base->eval().cases());
   }

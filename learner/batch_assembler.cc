@@ -9,7 +9,7 @@ namespace crowdrl::learner {
 
 BatchAssembler::BatchAssembler(const v1::RunConfig& config, ScaleRewards scale,
                                StreamingLeases streaming)
-    : sync_(config.distributed().mode() == "sync"),
+    : sync_(config.distributed().mode() == v1::DistributedConfig::SYNC),
       wanted_(config.ppo().num_envs()),
       max_policy_lag_(config.distributed().max_policy_lag()),
       scale_(std::move(scale)),

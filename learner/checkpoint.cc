@@ -15,6 +15,7 @@
 #include "absl/strings/string_view.h"
 #include "common/files.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "policy/policy.h"
 #include "policy/weights.h"
 
@@ -166,11 +167,11 @@ absl::StatusOr<TrainingCounters> LoadInitialWeights(const v1::RunConfig& config,
   // as such rather than as a list of mismatched tensor shapes.
   absl::StatusOr<CheckpointContents> stored = LoadCheckpoint(path);
   if (!stored.ok()) return fail(stored.status().code(), stored.status().message());
-  const std::string& kind = stored->config.policy().kind();
+  const v1::PolicyConfig::Kind kind = stored->config.policy().kind();
   if (kind != config.policy().kind()) {
     return fail(absl::StatusCode::kInvalidArgument,
-                absl::StrCat("holds a `", kind, "` network and this run trains `",
-                             config.policy().kind(), "` (policy.kind)"));
+                absl::StrCat("holds a `", EnumSpelling(kind), "` network and this run trains `",
+                             EnumSpelling(config.policy().kind()), "` (policy.kind)"));
   }
   absl::StatusOr<CheckpointContents> loaded = LoadCheckpoint(path, net);
   if (!loaded.ok()) return fail(loaded.status().code(), loaded.status().message());

@@ -33,7 +33,7 @@ Learner::Learner(const v1::RunConfig& config, LearnerOptions options, policy::Ac
       options_(std::move(options)),
       dir_(options_.run_dir),
       ppo_(net, config.ppo(), config.seed(),
-           UpdateThreads(config.ppo(), config.distributed().mode() == "sync")),
+           UpdateThreads(config.ppo(), config.distributed().mode() == v1::DistributedConfig::SYNC)),
       assembler_(
           config,
           [this](RolloutBatch* batch, uint64_t lease) { ppo_.ScaleRewards(batch, lease); },

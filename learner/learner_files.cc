@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "common/files.h"
@@ -14,6 +13,7 @@
 #include "common/status_macros.h"
 #include "common/stopwatch.h"
 #include "config/config.h"
+#include "config/enum_spelling.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
 #include "env/seeds.h"
@@ -22,11 +22,6 @@ namespace crowdrl::learner {
 namespace {
 
 using Clock = SteadyClock;
-
-// summary.json's 32-bit counts (results.proto), saturating.
-int32_t Count32(int64_t v) {
-  return static_cast<int32_t>(std::clamp<int64_t>(v, 0, std::numeric_limits<int32_t>::max()));
-}
 
 }  // namespace
 
@@ -189,28 +184,28 @@ absl::Status Learner::WriteSummary(const absl::Status& run_status) {
   const double wall = SecondsSince(start_);
   v1::RunSummary s;
   s.set_status(run_status.ok() ? std::string("ok") : run_status.ToString());
-  s.set_mode(config_.distributed().mode());
-  s.set_updates(Count32(counters_.updates));
+  s.set_mode(EnumSpelling(config_.distributed().mode()));
+  s.set_updates(SaturatingInt32(counters_.updates));
   s.set_env_steps(static_cast<double>(counters_.env_steps));
-  s.set_policy_version(Count32(counters_.policy_version));
+  s.set_policy_version(SaturatingInt32(counters_.policy_version));
   s.set_resumed(resumed_);
   s.set_wall_time_s(wall);
   s.set_env_steps_per_s(static_cast<double>(counters_.env_steps - start_env_steps_) /
                         std::max(1e-9, wall));
-  s.set_chunks_received(Count32(hub.chunks_received));
+  s.set_chunks_received(SaturatingInt32(hub.chunks_received));
   s.set_bytes_received(static_cast<double>(hub.bytes_received));
-  s.set_chunks_used(Count32(chunks_used_));
-  s.set_chunks_partly_used(Count32(assembler_.partial_chunks()));
-  s.set_chunks_unused_at_stop(Count32(static_cast<int64_t>(assembler_.pending_chunks())));
-  s.set_leases_granted(Count32(hub.leases_granted));
-  s.set_leases_expired(Count32(hub.leases_expired));
-  s.set_leases_evicted(Count32(hub.leases_evicted));
-  s.set_registers_refused(Count32(hub.registers_refused));
-  s.set_seed_streams_reused(Count32(hub.seed_streams_reused));
+  s.set_chunks_used(SaturatingInt32(chunks_used_));
+  s.set_chunks_partly_used(SaturatingInt32(assembler_.partial_chunks()));
+  s.set_chunks_unused_at_stop(SaturatingInt32(static_cast<int64_t>(assembler_.pending_chunks())));
+  s.set_leases_granted(SaturatingInt32(hub.leases_granted));
+  s.set_leases_expired(SaturatingInt32(hub.leases_expired));
+  s.set_leases_evicted(SaturatingInt32(hub.leases_evicted));
+  s.set_registers_refused(SaturatingInt32(hub.registers_refused));
+  s.set_seed_streams_reused(SaturatingInt32(hub.seed_streams_reused));
   s.set_last_checkpoint(last_checkpoint_);
   best_.AddSummaryFields(&s);
   auto by_reason = [](const auto& counts, google::protobuf::Map<std::string, int32_t>* out) {
-    for (const auto& [reason, count] : counts) (*out)[reason] = Count32(count);
+    for (const auto& [reason, count] : counts) (*out)[reason] = SaturatingInt32(count);
   };
   by_reason(dropped_, s.mutable_dropped());
   by_reason(hub.rejected_by_reason, s.mutable_rejected());

@@ -8,6 +8,7 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "config/enum_spelling.h"
 #include "policy/gru_sequence.h"
 #include "policy/small_bmm.h"
 
@@ -34,24 +35,30 @@ absl::StatusOr<NetworkDims> DimsFor(const v1::PolicyConfig& config, int slot_siz
   d.kind = config.kind();
   d.slot_size = slot_size;
   d.init_log_std = config.init_log_std();
-  if (config.kind() == "lite") {
-    return d;  // the struct defaults are the lite sizes
+  switch (config.kind()) {
+    case v1::PolicyConfig::LITE:
+      return d;  // the struct defaults are the lite sizes
+    case v1::PolicyConfig::CROWDNAV:
+    case v1::PolicyConfig::DSRNN: {
+      const bool attention = config.kind() == v1::PolicyConfig::CROWDNAV;
+      d.robot_embed = 256;
+      d.human_embed = 128;
+      d.attn_size = attention ? 512 : 0;
+      d.attn_heads = attention ? 8 : 0;
+      d.pre_qkv = attention;
+      d.human_feature = 256;
+      d.rh_key = 64;
+      d.node_embed = 64;
+      d.gru_hidden = 128;
+      d.output = 256;
+      return d;
+    }
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat("policy.kind must be one of ",
+                       EnumSpellings(v1::PolicyConfig::Kind_descriptor()), ", got ",
+                       EnumSpelling(config.kind())));
   }
-  if (config.kind() == "crowdnav" || config.kind() == "dsrnn") {
-    d.robot_embed = 256;
-    d.human_embed = 128;
-    d.attn_size = config.kind() == "crowdnav" ? 512 : 0;
-    d.attn_heads = config.kind() == "crowdnav" ? 8 : 0;
-    d.pre_qkv = config.kind() == "crowdnav";
-    d.human_feature = 256;
-    d.rh_key = 64;
-    d.node_embed = 64;
-    d.gru_hidden = 128;
-    d.output = 256;
-    return d;
-  }
-  return absl::InvalidArgumentError(absl::StrCat(
-      "policy.kind must be one of lite, crowdnav, dsrnn, got \"", config.kind(), "\""));
 }
 
 int HumanSlots(int obs_size, int slot_size) {

@@ -38,7 +38,7 @@
 namespace crowdrl::policy {
 
 struct NetworkDims {
-  std::string kind;
+  v1::PolicyConfig::Kind kind = v1::PolicyConfig::LITE;
   int slot_size = 12;     // S: floats per human slot (env SlotSize)
   int robot_embed = 64;   // R
   int human_embed = 64;   // E

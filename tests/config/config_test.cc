@@ -1,5 +1,5 @@
 // Tests for config/config.h: defaults, files, --set overrides, validation
-// messages, and the conversion to env/ parameters.
+// messages, enum spellings, and the conversion to env/ parameters.
 #include "config/config.h"
 #include "config/env_params.h"
 
@@ -20,8 +20,8 @@ TEST(ConfigTest, EmbeddedDefaultIsCompleteAndValid) {
   EXPECT_TRUE(config->ppo().linear_lr_decay());
   EXPECT_TRUE(config->ppo().return_scaling());
   EXPECT_EQ(config->ppo().total_env_steps(), 400000);
-  EXPECT_EQ(config->env().predictor(), "const_vel");
-  EXPECT_EQ(config->reward().kind(), "crowdnav");
+  EXPECT_EQ(config->env().predictor(), v1::EnvConfig::CONST_VEL);
+  EXPECT_EQ(config->reward().kind(), v1::RewardConfig::CROWDNAV);
   EXPECT_DOUBLE_EQ(config->reward().adaptive().sigma(), 8.0);
   EXPECT_DOUBLE_EQ(config->reward().adaptive().decay_rate(), 0.1);
   // The embedded text sets every scalar the env reads: converting gives the
@@ -49,10 +49,10 @@ TEST(ConfigTest, SetOverridesNestedScalarsInOrder) {
            "env.predictor=\"truth\"", "env.human_num=25"});
   ASSERT_TRUE(config.ok()) << config.status();
   EXPECT_EQ(config->env().human_num(), 25);
-  EXPECT_EQ(config->reward().kind(), "adaptive");
+  EXPECT_EQ(config->reward().kind(), v1::RewardConfig::ADAPTIVE);
   EXPECT_DOUBLE_EQ(config->reward().adaptive().sigma(), 2.0);
   EXPECT_FALSE(config->env().randomize_attributes());
-  EXPECT_EQ(config->env().predictor(), "truth");
+  EXPECT_EQ(config->env().predictor(), v1::EnvConfig::TRUTH);
   EXPECT_EQ(ToRewardParams(config->reward()).kind, env::RewardKind::kAdaptive);
   EXPECT_EQ(ToEnvParams(config->env()).predictor, env::Predictor::kTruth);
 }
@@ -189,6 +189,82 @@ TEST(ConfigTest, PrintedConfigParsesBackToTheSameMessage) {
   v1::RunConfig round_trip;
   CROWDRL_ASSERT_OK(MergeConfigText(ConfigToText(*config), "printed", &round_trip));
   EXPECT_EQ(round_trip.SerializeAsString(), config->SerializeAsString());
+}
+
+// Enum fields: today's quoted spellings, unquoted ones and the value names
+// all parse to the same value; crowdrl writes the quoted spelling back.
+TEST(ConfigEnumTest, EverySpellingOfAnEnumFieldParsesToTheSameValue) {
+  for (const char* text : {"policy { kind: \"dsrnn\" }", "policy { kind: dsrnn }",
+                           "policy { kind: DSRNN }", "policy: < kind: 'dsrnn' >",
+                           "policy {\n  kind:\"dsrnn\"  # a comment\n}\n"}) {
+    v1::RunConfig c;
+    CROWDRL_ASSERT_OK(MergeConfigText(text, "t", &c));
+    EXPECT_EQ(c.policy().kind(), v1::PolicyConfig::DSRNN) << text;
+  }
+  const auto config = LoadRunConfig(
+      "", {"policy.kind=crowdnav", "env.predictor=\"gst\"", "env.predictor=CONST_VEL",
+           "distributed.mode=async", "eval.protocol=crowdnav", "eval.robot_policy=orca",
+           "reward.kind=tgrf", "reward.adaptive.pred_mode=equation"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  EXPECT_EQ(config->policy().kind(), v1::PolicyConfig::CROWDNAV);
+  EXPECT_EQ(config->env().predictor(), v1::EnvConfig::CONST_VEL);
+  EXPECT_EQ(config->distributed().mode(), v1::DistributedConfig::ASYNC);
+  EXPECT_EQ(config->eval().protocol(), v1::EvalConfig::CROWDNAV);
+  EXPECT_EQ(config->eval().robot_policy(), v1::EvalConfig::ORCA);
+  EXPECT_EQ(config->reward().kind(), v1::RewardConfig::TGRF);
+  EXPECT_EQ(config->reward().adaptive().pred_mode(), v1::AdaptiveReward::EQUATION);
+  const std::string text = ConfigToText(*config);
+  for (const char* line : {"kind: \"crowdnav\"", "predictor: \"const_vel\"",
+                           "mode: \"async\"", "protocol: \"crowdnav\"",
+                           "robot_policy: \"orca\"", "kind: \"tgrf\"",
+                           "pred_mode: \"equation\""}) {
+    EXPECT_NE(text.find(line), std::string::npos) << line << " not in\n" << text;
+  }
+}
+
+TEST(ConfigEnumTest, OnlyEnumFieldsAreRewritten) {
+  v1::RunConfig c;
+  // A string field keeps "lite" and "LITE" as written; an enum's spelling in
+  // a comment or a string value is not touched; a tab keeps columns right.
+  CROWDRL_ASSERT_OK(MergeConfigText(
+      "env {\n\tpredictor_model: \"const_vel\"  # predictor: \"x\"\n\tpredictor: truth\n}\n"
+      "policy { init_checkpoint: 'LITE' kind: \"lite\" }",
+      "t", &c));
+  EXPECT_EQ(c.env().predictor_model(), "const_vel");
+  EXPECT_EQ(c.env().predictor(), v1::EnvConfig::TRUTH);
+  EXPECT_EQ(c.policy().init_checkpoint(), "LITE");
+  EXPECT_EQ(c.policy().kind(), v1::PolicyConfig::LITE);
+  // protobuf's own error after a rewritten value points where it did.
+  const absl::Status quoted = MergeConfigText("policy { kind: \"lite\" knd: 1 }", "f", &c);
+  const absl::Status named = MergeConfigText("policy { kind: LITE   knd: 1 }", "f", &c);
+  EXPECT_NE(quoted.message().find("f:1:26: "), std::string::npos) << quoted;
+  EXPECT_EQ(quoted.message(), named.message());
+}
+
+TEST(ConfigEnumTest, UnknownSpellingsAndValuesNameTheFieldAndTheChoices) {
+  v1::RunConfig c;
+  EXPECT_EQ(MergeConfigText("ppo { lr: 1 }\npolicy {\n  kind: \"lightweight\"\n}", "x.textproto",
+                            &c)
+                .message(),
+            "x.textproto:3:9: policy.kind must be one of lite, crowdnav, dsrnn, got "
+            "\"lightweight\"");
+  EXPECT_EQ(LoadRunConfig("", {"env.predictor=constvel"}).status().message(),
+            "--set env.predictor must be one of none, const_vel, truth, gst, got \"constvel\"");
+  // The unspecified 0 is not a choice, whichever way it is written.
+  EXPECT_EQ(LoadRunConfig("", {"distributed.mode=mode_unspecified"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(LoadRunConfig("", {"distributed.mode=MODE_UNSPECIFIED"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  // Numbers: proto3 keeps one the enum lacks; validation refuses it and 0.
+  auto config = LoadRunConfig("", {});
+  ASSERT_TRUE(config.ok());
+  CROWDRL_ASSERT_OK(MergeConfigText("reward { kind: 7 }", "n", &*config));
+  EXPECT_EQ(ValidateRunConfig(*config).message(),
+            "reward.kind must be one of crowdnav, tgrf, adaptive, got unknown(7)");
+  config->mutable_eval()->set_robot_policy(v1::EvalConfig::ROBOT_POLICY_UNSPECIFIED);
+  config->mutable_reward()->set_kind(v1::RewardConfig::ADAPTIVE);
+  EXPECT_EQ(ValidateRunConfig(*config).message(),
+            "eval.robot_policy must be one of zero, goal, orca, got unspecified");
 }
 
 }  // namespace

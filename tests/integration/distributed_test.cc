@@ -109,7 +109,7 @@ TEST(DistributedTest, AsyncDropsStaleChunkAndRejectsMalformedOnes) {
   HandClient client(address);
   v1::Lease lease;
   ASSERT_TRUE(client.Register(&lease).ok());
-  EXPECT_EQ(lease.config().distributed().mode(), "async");
+  EXPECT_EQ(lease.config().distributed().mode(), v1::DistributedConfig::ASYNC);
   ASSERT_TRUE(client.WaitForVersion(3, 120)) << Tail(dir + "/learner.log");
 
   grpc::ClientContext context;

@@ -24,7 +24,7 @@ v1::Lease LeaseOf(int slot, uint64_t id, int envs) {
   return lease;
 }
 
-v1::RunConfig ConfigFor(const std::string& mode, int num_envs) {
+v1::RunConfig ConfigFor(v1::DistributedConfig::Mode mode, int num_envs) {
   v1::RunConfig c = TestConfig();
   c.mutable_distributed()->set_mode(mode);
   c.mutable_distributed()->set_max_policy_lag(1);
@@ -37,7 +37,7 @@ TEST(BatchAssemblerTest, SyncDropsStaleAndSurplusAndCutsTheChunkThatOverfills) {
   std::map<uint64_t, int> streaming = {{11, 2}, {12, 3}};
   std::vector<uint64_t> scaled;
   BatchAssembler a(
-      ConfigFor("sync", 4),
+      ConfigFor(v1::DistributedConfig::SYNC, 4),
       [&](policy::RolloutBatch* b, uint64_t lease) {
         EXPECT_EQ(b->envs(), lease == 12 ? 3 : 2);  // every env of the lease, before a cut
         scaled.push_back(lease);
@@ -77,7 +77,7 @@ TEST(BatchAssemblerTest, SyncDropsStaleAndSurplusAndCutsTheChunkThatOverfills) {
 
 TEST(BatchAssemblerTest, SyncAsksForMoreWhenTheStreamingLeasesCannotFillTheBatch) {
   HubOptions o = Options();
-  BatchAssembler a(ConfigFor("sync", 6), nullptr, [] { return std::map<uint64_t, int>{{7, 2}}; });
+  BatchAssembler a(ConfigFor(v1::DistributedConfig::SYNC, 6), nullptr, [] { return std::map<uint64_t, int>{{7, 2}}; });
   const v1::Lease only = LeaseOf(0, 7, 2);
   EXPECT_TRUE(a.Add(Chunk(o, only, 0, 3), 3).send_more);
   EXPECT_TRUE(a.Add(Chunk(o, only, 1, 3), 3).send_more);
@@ -90,7 +90,7 @@ TEST(BatchAssemblerTest, SyncAsksForMoreWhenTheStreamingLeasesCannotFillTheBatch
 
 TEST(BatchAssemblerTest, SyncOrdersTheBatchBySlotAndAsyncTakesLagsUpToTheLimit) {
   HubOptions o = Options();
-  BatchAssembler sync(ConfigFor("sync", 4), nullptr, nullptr);
+  BatchAssembler sync(ConfigFor(v1::DistributedConfig::SYNC, 4), nullptr, nullptr);
   v1::TrajectoryChunk late = Chunk(o, LeaseOf(0, 1, 2), 0, 3);
   v1::TrajectoryChunk early = Chunk(o, LeaseOf(1, 2, 2), 0, 3);
   // Tell the chunks apart by their observations.
@@ -101,7 +101,7 @@ TEST(BatchAssemblerTest, SyncOrdersTheBatchBySlotAndAsyncTakesLagsUpToTheLimit) 
   EXPECT_FLOAT_EQ(ordered.rollout.obs[0][0][0].item<float>(), 0.25f);  // slot 0 first
   EXPECT_FLOAT_EQ(ordered.rollout.obs[0][2][0].item<float>(), 0.5f);
 
-  BatchAssembler async(ConfigFor("async", 4), nullptr, nullptr);
+  BatchAssembler async(ConfigFor(v1::DistributedConfig::ASYNC, 4), nullptr, nullptr);
   const v1::Lease lease = LeaseOf(0, 1, 2);
   const auto too_old = async.Add(Chunk(o, lease, 0, 1), 3);  // lag 2 > max_policy_lag 1
   EXPECT_FALSE(too_old.used);
@@ -116,7 +116,7 @@ TEST(BatchAssemblerTest, SyncOrdersTheBatchBySlotAndAsyncTakesLagsUpToTheLimit) 
 
 TEST(BatchAssemblerTest, EpisodesAreKeptAndCountedByKind) {
   HubOptions o = Options();
-  BatchAssembler a(ConfigFor("sync", 2), nullptr, nullptr);
+  BatchAssembler a(ConfigFor(v1::DistributedConfig::SYNC, 2), nullptr, nullptr);
   v1::TrajectoryChunk c = Chunk(o, LeaseOf(0, 1, 2), 0, 3);
   for (const auto kind : {v1::EpisodeOutcome::KIND_REACH_GOAL, v1::EpisodeOutcome::KIND_COLLISION,
                           v1::EpisodeOutcome::KIND_REACH_GOAL}) {
