@@ -20,7 +20,7 @@ if [ "$ci_sanitizers" = true ]; then
   # learner fuzz target links LibTorch: scripts/fuzz.sh runs it under ASan +
   # UBSan (the slow suite).
   cd "$root"
-  SANITIZE_TARGETS="env_test common_test config_test hub_test server_test chunk_fuzz_replay \
+  SANITIZE_TARGETS="env_test proto_test common_test config_test hub_test server_test chunk_fuzz_replay \
 config_fuzz_replay csv_fuzz_replay" scripts/sanitize.sh asan -L unit -E '^FuzzCorpus[.]learner$'
   scripts/sanitize.sh tsan
 fi

@@ -37,9 +37,11 @@ crowdrl_test(env_test unit
 crowdrl_test(actor_test unit
   SOURCES actor/chunk_outbox_test.cc actor/weights_mailbox_test.cc
   LIBS crowdrl_actor_session)
+crowdrl_test(proto_test unit
+  SOURCES proto/learner_proto_test.cc
+  LIBS crowdrl_proto)
 crowdrl_test(common_test unit
-  SOURCES common/csv_test.cc common/learner_proto_test.cc
-          common/protocol_test.cc
+  SOURCES common/csv_test.cc common/protocol_test.cc
           common/metrics_server_test.cc common/proto_json_test.cc
   LIBS crowdrl_common crowdrl_results_proto)
 crowdrl_test(config_test unit
@@ -58,10 +60,13 @@ crowdrl_test(server_test unit
   SOURCES learner/server_test.cc
   LIBS crowdrl_learner_service crowdrl_config crowdrl_env crowdrl_common crowdrl_proto
        absl::strings)
-crowdrl_test(learner_test unit
+crowdrl_test(policy_test unit
   SOURCES policy/networks_test.cc policy/gru_sequence_test.cc policy/rollout_test.cc
-          policy/blas_guard_test.cc learner/ppo_test.cc learner/flat_adam_test.cc
-          learner/checkpoint_test.cc learner/batch_assembler_test.cc
+          policy/blas_guard_test.cc
+  LIBS crowdrl_policy crowdrl_learner_service crowdrl_config crowdrl_env crowdrl_common)
+crowdrl_test(learner_test unit
+  SOURCES learner/ppo_test.cc learner/flat_adam_test.cc learner/checkpoint_test.cc
+          learner/batch_assembler_test.cc
   LIBS crowdrl_learner crowdrl_policy crowdrl_common)
 crowdrl_test(predictor_test unit
   SOURCES predictor/gst_test.cc
