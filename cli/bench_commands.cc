@@ -83,14 +83,14 @@ absl::Status RunBenchEnv(const CommandContext& context) {
   if (net) {
     std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, the policy of %s "
                 "(policy.kind %s) through the actor's rollout loop, auto-reset\n\n"
-                "| humans | steps | seconds | steps/s | episodes | in env (incl. predictor) | "
+                "| humans | steps | seconds | steps/s | episodes finished | in env (incl. predictor) | "
                 "in network |\n|---|---|---|---|---|---|---|\n",
                 EnumSpelling(config.env().predictor()).c_str(), EnumSpelling(config.reward().kind()).c_str(), num_envs,
                 checkpoint.c_str(), EnumSpelling(config.policy().kind()).c_str());
   } else {
     std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, goal-seeking "
                 "robot, auto-reset\n\n"
-                "| humans | steps | seconds | steps/s | episodes |\n|---|---|---|---|---|\n",
+                "| humans | steps | seconds | steps/s | episodes finished |\n|---|---|---|---|---|\n",
                 EnumSpelling(config.env().predictor()).c_str(), EnumSpelling(config.reward().kind()).c_str(), num_envs);
   }
   for (int humans : counts) {
@@ -100,7 +100,7 @@ absl::Status RunBenchEnv(const CommandContext& context) {
     // K envs stepped as one EnvBatch, as an actor does (with gst: one
     // batched prediction per step for all K).
     env::EnvBatch envs(num_envs, ToEnvParams(cell.env()), ToRewardParams(cell.reward()));
-    int64_t episodes = num_envs, steps = 0;
+    int64_t episodes = 0, steps = 0;  // episodes: finished ones
     double env_seconds = 0.0, network_seconds = 0.0;
     envs.Reset();
     const Clock::time_point start = Clock::now();
@@ -144,7 +144,7 @@ absl::Status RunBenchEnv(const CommandContext& context) {
     }
     std::printf("| %d | %lld | %.2f | %.0f | %lld |\n", humans,
                 static_cast<long long>(steps), elapsed, steps / elapsed,
-                static_cast<long long>(episodes + 1));
+                static_cast<long long>(episodes));
     std::fflush(stdout);
   }
   return absl::OkStatus();
