@@ -65,9 +65,7 @@ FlatAdam::FlatAdam(FlatParameters* params, torch::optim::Adam* adam)
   CROWDRL_CHECK(adam_->param_groups().size() == 1 &&
                     adam_->param_groups()[0].params().size() == params_->params().size(),
                 "FlatAdam: the optimizer must hold exactly the flat parameters");
-  const auto& options = static_cast<const torch::optim::AdamOptions&>(
-      adam_->param_groups()[0].options());
-  CROWDRL_CHECK(options.weight_decay() == 0.0 && !options.amsgrad(),
+  CROWDRL_CHECK(options().weight_decay() == 0.0 && !options().amsgrad(),
                 "FlatAdam: no weight decay, no AMSGrad");
   exp_avg_ = torch::zeros({params_->numel()}, torch::kFloat32);
   exp_avg_sq_ = torch::zeros({params_->numel()}, torch::kFloat32);
@@ -126,9 +124,16 @@ double FlatAdam::GradNorm() const {
   return std::sqrt(sum);
 }
 
+const torch::optim::AdamOptions& FlatAdam::options() const {
+  return static_cast<const torch::optim::AdamOptions&>(adam_->param_groups()[0].options());
+}
+
+void FlatAdam::set_lr(double lr) {
+  static_cast<torch::optim::AdamOptions&>(adam_->param_groups()[0].options()).lr(lr);
+}
+
 void FlatAdam::ClipAndStep(double grad_norm, double max_norm) {
-  const auto& options = static_cast<const torch::optim::AdamOptions&>(
-      adam_->param_groups()[0].options());
+  const torch::optim::AdamOptions& options = this->options();
   const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
   ++step_;
   const double bias1 = 1.0 - std::pow(beta1, static_cast<double>(step_));

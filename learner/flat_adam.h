@@ -70,9 +70,14 @@ class FlatAdam {
   void Restore(const Snapshot& s);
 
   int64_t step() const { return step_; }
+  // The optimizer's learning rate (its one parameter group's), which
+  // checkpoints store and ClipAndStep uses.
+  double lr() const { return options().lr(); }
+  void set_lr(double lr);
 
  private:
   void PublishStep();
+  const torch::optim::AdamOptions& options() const;
 
   FlatParameters* params_;
   torch::optim::Adam* adam_;

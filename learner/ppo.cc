@@ -153,11 +153,7 @@ double PpoLearner::LearningRate(int64_t env_steps) const {
   return config_.lr() * (1.0 - used);
 }
 
-void PpoLearner::SetLearningRate(double lr) {
-  for (auto& group : optimizer_->param_groups()) {
-    static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-  }
-}
+void PpoLearner::SetLearningRate(double lr) { adam_->set_lr(lr); }
 
 PpoStats PpoLearner::Update(const RolloutBatch& batch) {
   const auto start = std::chrono::steady_clock::now();
@@ -243,9 +239,7 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
           skipped.skipped = true;
           skipped.skip_reason = absl::StrCat("epoch ", epoch, " minibatch ", m, ": loss ",
                                              minibatch_loss, ", gradient norm ", grad_norm);
-          skipped.lr =
-              static_cast<torch::optim::AdamOptions&>(optimizer_->param_groups()[0].options())
-                  .lr();
+          skipped.lr = adam_->lr();
           skipped.update_seconds =
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           return skipped;
@@ -270,7 +264,7 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
   stats.approx_kl /= k;
   stats.clip_fraction /= k;
   stats.grad_norm /= k;
-  stats.lr = static_cast<torch::optim::AdamOptions&>(optimizer_->param_groups()[0].options()).lr();
+  stats.lr = adam_->lr();
   stats.update_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   stats.samples_per_second = steps * envs / stats.update_seconds;
