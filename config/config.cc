@@ -420,14 +420,52 @@ class SpellingPrinter final : public pb::TextFormat::FastFieldValuePrinter {
   }
 };
 
+// Every field, the zeros, falses and empty strings too (stock text format
+// leaves those out): a printed config is read back by merging it onto the
+// embedded default (`--config`, a grid's base config, ship_model.sh), and a
+// left-out `linear_lr_decay: false` would come back as the default's true.
+// Fields with presence (proto3 `optional`) only when set.
+void PrintEveryField(const pb::TextFormat::Printer& printer, const pb::Message& m,
+                     const std::string& indent, std::string* out) {
+  const pb::Descriptor* d = m.GetDescriptor();
+  const pb::Reflection* r = m.GetReflection();
+  std::vector<const pb::FieldDescriptor*> fields;
+  for (int i = 0; i < d->field_count(); ++i) fields.push_back(d->field(i));
+  std::sort(fields.begin(), fields.end(),
+            [](const auto* a, const auto* b) { return a->number() < b->number(); });
+  for (const pb::FieldDescriptor* f : fields) {
+    if (f->is_repeated()) {
+      for (int i = 0; i < r->FieldSize(m, f); ++i) {
+        if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+          absl::StrAppend(out, indent, f->name(), " {\n");
+          PrintEveryField(printer, r->GetRepeatedMessage(m, f, i), indent + "  ", out);
+          absl::StrAppend(out, indent, "}\n");
+        } else {
+          std::string value;
+          printer.PrintFieldValueToString(m, f, i, &value);
+          absl::StrAppend(out, indent, f->name(), ": ", value, "\n");
+        }
+      }
+    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
+      absl::StrAppend(out, indent, f->name(), " {\n");
+      PrintEveryField(printer, r->GetMessage(m, f), indent + "  ", out);
+      absl::StrAppend(out, indent, "}\n");
+    } else if (!f->has_presence() || r->HasField(m, f)) {
+      std::string value;
+      printer.PrintFieldValueToString(m, f, -1, &value);
+      absl::StrAppend(out, indent, f->name(), ": ", value, "\n");
+    }
+  }
+}
+
 }  // namespace
 
 std::string ConfigToText(const v1::RunConfig& config) {
-  std::string out;
   pb::TextFormat::Printer printer;
   printer.SetUseShortRepeatedPrimitives(true);
   printer.SetDefaultFieldValuePrinter(new SpellingPrinter);
-  printer.PrintToString(config, &out);
+  std::string out;
+  PrintEveryField(printer, config, "", &out);
   return out;
 }
 

@@ -114,3 +114,29 @@ TEST(ConfigsConformanceTest, PaperConfigsSetThePapersCrowdAndPpo) {
 
 }  // namespace
 }  // namespace crowdrl
+
+namespace crowdrl {
+namespace {
+
+// configs/crowdrl/<row>_10m.textproto is the recipe of the shipped model
+// models/<row>: both resolve to the same config, field for field.
+TEST(ConfigsConformanceTest, RecipesAreTheShippedModelsConfigs) {
+  int recipes = 0;
+  for (const std::string& path : ShippedConfigs()) {
+    const size_t at = path.find("/configs/crowdrl/");
+    if (at == std::string::npos) continue;
+    ++recipes;
+    const std::string name = path.substr(at + std::string("/configs/crowdrl/").size());
+    const std::string row = name.substr(0, name.find("_10m.textproto"));
+    const auto recipe = LoadRunConfig(path, {});
+    const auto shipped =
+        LoadRunConfig(testing::SourcePath("models/" + row + "/config.textproto"), {});
+    ASSERT_TRUE(recipe.ok()) << path << ": " << recipe.status();
+    ASSERT_TRUE(shipped.ok()) << row << ": " << shipped.status();
+    EXPECT_EQ(ConfigToText(*recipe), ConfigToText(*shipped)) << path;
+  }
+  EXPECT_EQ(recipes, 2);
+}
+
+}  // namespace
+}  // namespace crowdrl

@@ -183,6 +183,33 @@ TEST(ConfigTest, FileErrorsNameTheFileLineAndValidFields) {
             absl::StatusCode::kNotFound);
 }
 
+// A printed config is read back onto the embedded default (--config, a
+// grid's base config, ship_model.sh): falses and zeros must survive that,
+// not come back as the default's values (the default decays the lr and
+// scales returns; a grid of constant-lr cells once ran them decaying).
+TEST(ConfigTest, PrintedConfigReadOntoTheDefaultKeepsFalsesAndZeros) {
+  const auto config =
+      LoadRunConfig("", {"ppo.linear_lr_decay=false", "ppo.return_scaling=false",
+                         "ppo.update_threads=0", "eval.first_seed=0"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  const std::string dir = testing::MakeTempDir("printed");
+  const std::string path = dir + "/config.textproto";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(ConfigToText(*config).c_str(), f);
+    std::fclose(f);
+  }
+  const auto read = LoadRunConfig(path, {});
+  ASSERT_TRUE(read.ok()) << read.status();
+  EXPECT_FALSE(read->ppo().linear_lr_decay());
+  EXPECT_FALSE(read->ppo().return_scaling());
+  EXPECT_EQ(read->ppo().update_threads(), 0);
+  EXPECT_TRUE(read->eval().has_first_seed());  // optional: set, to 0
+  EXPECT_EQ(read->SerializeAsString(), config->SerializeAsString());
+  // An unset optional field stays unset.
+  EXPECT_FALSE(read->checkpoint().has_validation_first_seed());
+}
+
 TEST(ConfigTest, PrintedConfigParsesBackToTheSameMessage) {
   const auto config = LoadRunConfig("", {"env.human_num=13"});
   ASSERT_TRUE(config.ok());
