@@ -434,26 +434,25 @@ void PrintEveryField(const pb::TextFormat::Printer& printer, const pb::Message& 
   std::sort(fields.begin(), fields.end(),
             [](const auto* a, const auto* b) { return a->number() < b->number(); });
   for (const pb::FieldDescriptor* f : fields) {
-    if (f->is_repeated()) {
-      for (int i = 0; i < r->FieldSize(m, f); ++i) {
-        if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
-          absl::StrAppend(out, indent, f->name(), " {\n");
-          PrintEveryField(printer, r->GetRepeatedMessage(m, f, i), indent + "  ", out);
-          absl::StrAppend(out, indent, "}\n");
-        } else {
-          std::string value;
-          printer.PrintFieldValueToString(m, f, i, &value);
-          absl::StrAppend(out, indent, f->name(), ": ", value, "\n");
-        }
+    const bool message = f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE;
+    // One value of f: element `index` of a repeated field, -1 otherwise.
+    const auto print = [&](int index) {
+      if (message) {
+        absl::StrAppend(out, indent, f->name(), " {\n");
+        PrintEveryField(printer,
+                        index < 0 ? r->GetMessage(m, f) : r->GetRepeatedMessage(m, f, index),
+                        indent + "  ", out);
+        absl::StrAppend(out, indent, "}\n");
+      } else {
+        std::string value;
+        printer.PrintFieldValueToString(m, f, index, &value);
+        absl::StrAppend(out, indent, f->name(), ": ", value, "\n");
       }
-    } else if (f->cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
-      absl::StrAppend(out, indent, f->name(), " {\n");
-      PrintEveryField(printer, r->GetMessage(m, f), indent + "  ", out);
-      absl::StrAppend(out, indent, "}\n");
-    } else if (!f->has_presence() || r->HasField(m, f)) {
-      std::string value;
-      printer.PrintFieldValueToString(m, f, -1, &value);
-      absl::StrAppend(out, indent, f->name(), ": ", value, "\n");
+    };
+    if (f->is_repeated()) {
+      for (int i = 0; i < r->FieldSize(m, f); ++i) print(i);
+    } else if (message || !f->has_presence() || r->HasField(m, f)) {
+      print(-1);
     }
   }
 }
@@ -462,7 +461,6 @@ void PrintEveryField(const pb::TextFormat::Printer& printer, const pb::Message& 
 
 std::string ConfigToText(const v1::RunConfig& config) {
   pb::TextFormat::Printer printer;
-  printer.SetUseShortRepeatedPrimitives(true);
   printer.SetDefaultFieldValuePrinter(new SpellingPrinter);
   std::string out;
   PrintEveryField(printer, config, "", &out);
