@@ -195,9 +195,10 @@ Resend Actor::Impl::StartSession() {
   }
   mailbox_.Reset();
   Log(options_.actor_id,
-      absl::StrFormat("registered: slot %d, seed stream %u, %d envs, learner at version %d, %s mode",
-                      lease_.actor_slot(), lease_.seed_stream(), lease_.num_envs(),
-                      lease_.policy_version(), EnumSpelling(config_.distributed().mode())));
+      absl::StrFormat(
+          "registered: slot %d, seed stream %u, %d envs, learner at version %d, %s mode",
+          lease_.actor_slot(), lease_.seed_stream(), lease_.num_envs(), lease_.policy_version(),
+          EnumSpelling(config_.distributed().mode())));
   return resend;
 }
 

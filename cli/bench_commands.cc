@@ -81,17 +81,21 @@ absl::Status RunBenchEnv(const CommandContext& context) {
         absl::StrCat("--envs must be at most ", env::kMaxEnvsPerActor, ", got ", num_envs));
   }
   if (net) {
-    std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, the policy of %s "
-                "(policy.kind %s) through the actor's rollout loop, auto-reset\n\n"
-                "| humans | steps | seconds | steps/s | episodes finished | in env (incl. predictor) | "
-                "in network |\n|---|---|---|---|---|---|---|\n",
-                EnumSpelling(config.env().predictor()).c_str(), EnumSpelling(config.reward().kind()).c_str(), num_envs,
-                checkpoint.c_str(), EnumSpelling(config.policy().kind()).c_str());
+    std::printf(
+        "predictor=%s reward=%s, one thread, %d env(s) in one batch, the policy of %s "
+        "(policy.kind %s) through the actor's rollout loop, auto-reset\n\n"
+        "| humans | steps | seconds | steps/s | episodes finished | in env (incl. predictor) | "
+        "in network |\n|---|---|---|---|---|---|---|\n",
+        EnumSpelling(config.env().predictor()).c_str(),
+        EnumSpelling(config.reward().kind()).c_str(), num_envs, checkpoint.c_str(),
+        EnumSpelling(config.policy().kind()).c_str());
   } else {
-    std::printf("predictor=%s reward=%s, one thread, %d env(s) in one batch, goal-seeking "
-                "robot, auto-reset\n\n"
-                "| humans | steps | seconds | steps/s | episodes finished |\n|---|---|---|---|---|\n",
-                EnumSpelling(config.env().predictor()).c_str(), EnumSpelling(config.reward().kind()).c_str(), num_envs);
+    std::printf(
+        "predictor=%s reward=%s, one thread, %d env(s) in one batch, goal-seeking "
+        "robot, auto-reset\n\n"
+        "| humans | steps | seconds | steps/s | episodes finished |\n|---|---|---|---|---|\n",
+        EnumSpelling(config.env().predictor()).c_str(),
+        EnumSpelling(config.reward().kind()).c_str(), num_envs);
   }
   for (int humans : counts) {
     v1::RunConfig cell = config;
@@ -142,9 +146,8 @@ absl::Status RunBenchEnv(const CommandContext& context) {
       episodes += static_cast<int64_t>(envs.TakeFinished().size());
       elapsed = SecondsSince(start);
     }
-    std::printf("| %d | %lld | %.2f | %.0f | %lld |\n", humans,
-                static_cast<long long>(steps), elapsed, steps / elapsed,
-                static_cast<long long>(episodes));
+    std::printf("| %d | %lld | %.2f | %.0f | %lld |\n", humans, static_cast<long long>(steps),
+                elapsed, steps / elapsed, static_cast<long long>(episodes));
     std::fflush(stdout);
   }
   return absl::OkStatus();

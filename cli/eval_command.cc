@@ -92,14 +92,15 @@ absl::Status RunEval(const CommandContext& context) {
   CROWDRL_ASSIGN_OR_RETURN(std::vector<int> counts, HumanCounts());
   if (counts.empty()) counts.push_back(config.env().human_num());
   const v1::EvalConfig& ev = config.eval();
-  CROWDRL_ASSIGN_OR_RETURN(const std::vector<uint32_t> seeds,
-                           env::EvaluationSeeds(EnumSpelling(ev.protocol()), ev.cases(), FirstEvalSeed(ev)));
+  CROWDRL_ASSIGN_OR_RETURN(
+      const std::vector<uint32_t> seeds,
+      env::EvaluationSeeds(EnumSpelling(ev.protocol()), ev.cases(), FirstEvalSeed(ev)));
   CROWDRL_RETURN_IF_ERROR(env::MakeRobotPolicy(EnumSpelling(ev.robot_policy())).status());
   const int threads = ev.threads() > 0
                           ? ev.threads()
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const std::string policy_name =
-      checkpoint.empty() ? EnumSpelling(ev.robot_policy()) : absl::StrCat("checkpoint:", checkpoint);
+  const std::string policy_name = checkpoint.empty() ? EnumSpelling(ev.robot_policy())
+                                                     : absl::StrCat("checkpoint:", checkpoint);
   env::RobotPolicyFactory factory;
   if (checkpoint.empty()) {
     factory = [&policy_name]() {

@@ -257,9 +257,8 @@ absl::StatusOr<LocalRunResult> RunLocal(const v1::RunConfig& config,
   CROWDRL_ASSIGN_OR_RETURN(std::unique_ptr<learner::Learner> learner,
                            learner::Learner::Create(config, options));
   std::fprintf(stderr, "%s: learner on 127.0.0.1:%d, %d actors x %d envs, %s mode, run dir %s\n",
-               prefix.c_str(), learner->port(), actors,
-               config.distributed().envs_per_actor(), EnumSpelling(config.distributed().mode()).c_str(),
-               run_dir.c_str());
+               prefix.c_str(), learner->port(), actors, config.distributed().envs_per_actor(),
+               EnumSpelling(config.distributed().mode()).c_str(), run_dir.c_str());
   LocalLauncher launcher(run_dir, learner->port(), actors, options.metrics_address);
   CROWDRL_RETURN_IF_ERROR(launcher.Start());
   if (!options.metrics_address.empty()) {

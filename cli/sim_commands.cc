@@ -202,11 +202,11 @@ absl::Status RunConfigCommand(const CommandContext& context) {
       "human-human self-attention A: %s\nhuman feature F: %d\n"
       "robot-human attention key K: %d\nnode embedding N: %d\nGRU hidden G: %d\n"
       "output O: %d\nparameters: %d\n",
-      EnumSpelling(d.kind), slots, d.slot_size, EnumSpelling(config.env().predictor()), d.robot_embed, d.human_embed,
+      EnumSpelling(d.kind), slots, d.slot_size, EnumSpelling(config.env().predictor()),
+      d.robot_embed, d.human_embed,
       d.attn_size > 0 ? absl::StrFormat("%d, %d heads", d.attn_size, d.attn_heads)
                       : std::string("none"),
-      d.human_feature, d.rh_key, d.node_embed, d.gru_hidden, d.output,
-      net->ParameterCount());
+      d.human_feature, d.rh_key, d.node_embed, d.gru_hidden, d.output, net->ParameterCount());
   return WriteText(absl::GetFlag(FLAGS_out), text);
 }
 

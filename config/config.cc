@@ -199,13 +199,12 @@ absl::Status ApplyOverride(absl::string_view assignment, v1::RunConfig* config) 
     } else if (field->type() == pb::FieldDescriptor::TYPE_ENUM) {
       const pb::EnumValueDescriptor* v = FindEnumSpelling(field->enum_type(), unquoted);
       if (v == nullptr || v->number() == 0) {
-        return absl::InvalidArgumentError(
-            absl::StrCat("--set ", path, " must be one of ",
-                         EnumSpellings(field->enum_type()), ", got \"", unquoted, "\""));
+        return absl::InvalidArgumentError(absl::StrCat("--set ", path, " must be one of ",
+                                                       EnumSpellings(field->enum_type()),
+                                                       ", got \"", unquoted, "\""));
       }
       message->GetReflection()->SetEnum(message, field, v);
-    } else if (value.empty() ||
-               !pb::TextFormat::ParseFieldValueFromString(value, field, message)) {
+    } else if (value.empty() || !pb::TextFormat::ParseFieldValueFromString(value, field, message)) {
       return absl::InvalidArgumentError(absl::StrCat(
           "--set ", path, ": cannot parse \"", value, "\" as ",
           field->type_name()));

@@ -159,10 +159,9 @@ class Rewriter {
       if (t.type == Tokenizer::TYPE_STRING) Tokenizer::ParseString(t.text, &spelling);
       const pb::EnumValueDescriptor* v = FindEnumSpelling(field->enum_type(), spelling);
       if (v == nullptr) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(source_, ":", t.line + 1, ":", t.column + 1, ": ", path,
-                         " must be one of ", EnumSpellings(field->enum_type()), ", got \"",
-                         spelling, "\""));
+        return absl::InvalidArgumentError(absl::StrCat(
+            source_, ":", t.line + 1, ":", t.column + 1, ": ", path, " must be one of ",
+            EnumSpellings(field->enum_type()), ", got \"", spelling, "\""));
       }
       if (v->name() != t.text) {
         std::string name = v->name();
@@ -201,7 +200,9 @@ const pb::EnumValueDescriptor* FindEnumSpelling(const pb::EnumDescriptor* type,
 std::string EnumSpellings(const pb::EnumDescriptor* type) {
   std::vector<std::string> names;
   for (int i = 0; i < type->value_count(); ++i) {
-    if (type->value(i)->number() != 0) names.push_back(absl::AsciiStrToLower(type->value(i)->name()));
+    if (type->value(i)->number() != 0) {
+      names.push_back(absl::AsciiStrToLower(type->value(i)->name()));
+    }
   }
   return absl::StrJoin(names, ", ");
 }
@@ -210,8 +211,7 @@ bool IsSpecifiedEnum(const pb::EnumDescriptor* type, int number) {
   return number != 0 && type->FindValueByNumber(number) != nullptr;
 }
 
-absl::StatusOr<std::string> RewriteEnumSpellings(absl::string_view text,
-                                                 const pb::Descriptor* root,
+absl::StatusOr<std::string> RewriteEnumSpellings(absl::string_view text, const pb::Descriptor* root,
                                                  absl::string_view source) {
   return Rewriter(text, root, source).Run();
 }

@@ -54,10 +54,9 @@ absl::StatusOr<NetworkDims> DimsFor(const v1::PolicyConfig& config, int slot_siz
       return d;
     }
     default:
-      return absl::InvalidArgumentError(
-          absl::StrCat("policy.kind must be one of ",
-                       EnumSpellings(v1::PolicyConfig::Kind_descriptor()), ", got ",
-                       EnumSpelling(config.kind())));
+      return absl::InvalidArgumentError(absl::StrCat(
+          "policy.kind must be one of ", EnumSpellings(v1::PolicyConfig::Kind_descriptor()),
+          ", got ", EnumSpelling(config.kind())));
   }
 }
 

@@ -188,9 +188,8 @@ TEST(ConfigTest, FileErrorsNameTheFileLineAndValidFields) {
 // not come back as the default's values (the default decays the lr and
 // scales returns; a grid of constant-lr cells once ran them decaying).
 TEST(ConfigTest, PrintedConfigReadOntoTheDefaultKeepsFalsesAndZeros) {
-  const auto config =
-      LoadRunConfig("", {"ppo.linear_lr_decay=false", "ppo.return_scaling=false",
-                         "ppo.update_threads=0", "eval.first_seed=0"});
+  const auto config = LoadRunConfig("", {"ppo.linear_lr_decay=false", "ppo.return_scaling=false",
+                                         "ppo.update_threads=0", "eval.first_seed=0"});
   ASSERT_TRUE(config.ok()) << config.status();
   const std::string dir = testing::MakeTempDir("printed");
   const std::string path = dir + "/config.textproto";
@@ -221,9 +220,9 @@ TEST(ConfigTest, PrintedConfigParsesBackToTheSameMessage) {
 // Enum fields: today's quoted spellings, unquoted ones and the value names
 // all parse to the same value; crowdrl writes the quoted spelling back.
 TEST(ConfigEnumTest, EverySpellingOfAnEnumFieldParsesToTheSameValue) {
-  for (const char* text : {"policy { kind: \"dsrnn\" }", "policy { kind: dsrnn }",
-                           "policy { kind: DSRNN }", "policy: < kind: 'dsrnn' >",
-                           "policy {\n  kind:\"dsrnn\"  # a comment\n}\n"}) {
+  for (const char* text :
+       {"policy { kind: \"dsrnn\" }", "policy { kind: dsrnn }", "policy { kind: DSRNN }",
+        "policy: < kind: 'dsrnn' >", "policy {\n  kind:\"dsrnn\"  # a comment\n}\n"}) {
     v1::RunConfig c;
     CROWDRL_ASSERT_OK(MergeConfigText(text, "t", &c));
     EXPECT_EQ(c.policy().kind(), v1::PolicyConfig::DSRNN) << text;
@@ -241,9 +240,8 @@ TEST(ConfigEnumTest, EverySpellingOfAnEnumFieldParsesToTheSameValue) {
   EXPECT_EQ(config->reward().kind(), v1::RewardConfig::TGRF);
   EXPECT_EQ(config->reward().adaptive().pred_mode(), v1::AdaptiveReward::EQUATION);
   const std::string text = ConfigToText(*config);
-  for (const char* line : {"kind: \"crowdnav\"", "predictor: \"const_vel\"",
-                           "mode: \"async\"", "protocol: \"crowdnav\"",
-                           "robot_policy: \"orca\"", "kind: \"tgrf\"",
+  for (const char* line : {"kind: \"crowdnav\"", "predictor: \"const_vel\"", "mode: \"async\"",
+                           "protocol: \"crowdnav\"", "robot_policy: \"orca\"", "kind: \"tgrf\"",
                            "pred_mode: \"equation\""}) {
     EXPECT_NE(text.find(line), std::string::npos) << line << " not in\n" << text;
   }
@@ -270,11 +268,11 @@ TEST(ConfigEnumTest, OnlyEnumFieldsAreRewritten) {
 
 TEST(ConfigEnumTest, UnknownSpellingsAndValuesNameTheFieldAndTheChoices) {
   v1::RunConfig c;
-  EXPECT_EQ(MergeConfigText("ppo { lr: 1 }\npolicy {\n  kind: \"lightweight\"\n}", "x.textproto",
-                            &c)
-                .message(),
-            "x.textproto:3:9: policy.kind must be one of lite, crowdnav, dsrnn, got "
-            "\"lightweight\"");
+  EXPECT_EQ(
+      MergeConfigText("ppo { lr: 1 }\npolicy {\n  kind: \"lightweight\"\n}", "x.textproto", &c)
+          .message(),
+      "x.textproto:3:9: policy.kind must be one of lite, crowdnav, dsrnn, got "
+      "\"lightweight\"");
   EXPECT_EQ(LoadRunConfig("", {"env.predictor=constvel"}).status().message(),
             "--set env.predictor must be one of none, const_vel, truth, gst, got \"constvel\"");
   // The unspecified 0 is not a choice, whichever way it is written.

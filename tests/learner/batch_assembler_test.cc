@@ -77,7 +77,9 @@ TEST(BatchAssemblerTest, SyncDropsStaleAndSurplusAndCutsTheChunkThatOverfills) {
 
 TEST(BatchAssemblerTest, SyncAsksForMoreWhenTheStreamingLeasesCannotFillTheBatch) {
   HubOptions o = Options();
-  BatchAssembler a(ConfigFor(v1::DistributedConfig::SYNC, 6), nullptr, [] { return std::map<uint64_t, int>{{7, 2}}; });
+  BatchAssembler a(ConfigFor(v1::DistributedConfig::SYNC, 6), nullptr, [] {
+    return std::map<uint64_t, int>{{7, 2}};
+  });
   const v1::Lease only = LeaseOf(0, 7, 2);
   EXPECT_TRUE(a.Add(Chunk(o, only, 0, 3), 3).send_more);
   EXPECT_TRUE(a.Add(Chunk(o, only, 1, 3), 3).send_more);
