@@ -394,6 +394,12 @@ absl::StatusOr<v1::RunConfig> LoadRunConfig(
   return OverrideRunConfig(std::move(config), overrides);
 }
 
+absl::StatusOr<v1::RunConfig> ReadWrittenConfig(const std::string& path) {
+  v1::RunConfig config;
+  CROWDRL_RETURN_IF_ERROR(MergeConfigFile(path, &config));
+  return config;
+}
+
 absl::StatusOr<v1::RunConfig> OverrideRunConfig(
     v1::RunConfig config, const std::vector<std::string>& overrides) {
   for (const std::string& o : overrides) {

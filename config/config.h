@@ -40,7 +40,16 @@ absl::StatusOr<v1::RunConfig> LoadRunConfig(
 absl::StatusOr<v1::RunConfig> OverrideRunConfig(
     v1::RunConfig base, const std::vector<std::string>& overrides);
 
-// The effective config as text format.
+// A config crowdrl wrote (a run's config.textproto, a grid's
+// base_config.textproto) as it was written: parsed onto an empty message,
+// not onto the default, and not validated (it describes a run that ran).
+// Files written before ConfigToText printed every field leave out their
+// falses and zeros, which the default would turn into its own values.
+absl::StatusOr<v1::RunConfig> ReadWrittenConfig(const std::string& path);
+
+// The effective config as text format, every field (the falses and zeros
+// too, optional fields when set), so that it reads back the same onto the
+// default.
 std::string ConfigToText(const v1::RunConfig& config);
 
 // Seed of evaluation case 0: eval.first_seed, or the test cases' 1425.

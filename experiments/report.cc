@@ -56,7 +56,7 @@ const EvalRow* RowFor(const EvalFile& f, int humans) {
 absl::StatusOr<Run> ReadRun(const std::string& dir) {
   Run run;
   run.info.dir = dir;
-  CROWDRL_ASSIGN_OR_RETURN(run.info.config, LoadRunConfig(dir + "/config.textproto", {}));
+  CROWDRL_ASSIGN_OR_RETURN(run.info.config, ReadWrittenConfig(dir + "/config.textproto"));
   run.info.method = MethodName(run.info.config);
   // The checkpoint the run's own eval used: best.pt when kept, else newest.
   if (absl::StatusOr<ResolvedCheckpoint> c = ResolveCheckpoint(dir); c.ok()) {

@@ -78,7 +78,7 @@ absl::Status GridSection(Writer& w, const std::string& dir) {
   for (const GridParam& p : spec.params) names.push_back(p.path);
   w.Heading(2, absl::StrCat("Grid ", dir));
   std::string budget;
-  const absl::StatusOr<v1::RunConfig> base = LoadRunConfig(dir + "/base_config.textproto", {});
+  const absl::StatusOr<v1::RunConfig> base = ReadWrittenConfig(dir + "/base_config.textproto");
   if (base.ok()) {
     budget = absl::StrFormat(
         " Each cell: %s, policy.kind %s, %lld env steps, lr %g, %d humans; evaluation on %d "

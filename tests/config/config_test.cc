@@ -209,6 +209,28 @@ TEST(ConfigTest, PrintedConfigReadOntoTheDefaultKeepsFalsesAndZeros) {
   EXPECT_FALSE(read->checkpoint().has_validation_first_seed());
 }
 
+// A config file as crowdrl wrote it before ConfigToText printed every field:
+// its left-out false reads back as false, where --config would take the
+// default's true; nothing is validated (a zero lr is reported, not refused).
+TEST(ConfigTest, WrittenConfigReadsOntoAnEmptyMessage) {
+  const std::string path = testing::MakeTempDir("written") + "/config.textproto";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs("policy { kind: \"lite\" }\nppo { lr: 0 total_env_steps: 400 }\n", f);
+    std::fclose(f);
+  }
+  const auto written = ReadWrittenConfig(path);
+  ASSERT_TRUE(written.ok()) << written.status();
+  EXPECT_EQ(written->policy().kind(), v1::PolicyConfig::LITE);
+  EXPECT_EQ(written->ppo().total_env_steps(), 400);
+  EXPECT_FALSE(written->ppo().linear_lr_decay());
+  EXPECT_EQ(written->env().human_num(), 0);
+  const auto onto_default = LoadRunConfig(path, {"ppo.lr=1e-4"});
+  ASSERT_TRUE(onto_default.ok()) << onto_default.status();
+  EXPECT_TRUE(onto_default->ppo().linear_lr_decay());  // the default's
+  EXPECT_FALSE(ReadWrittenConfig(path + ".missing").ok());
+}
+
 TEST(ConfigTest, PrintedConfigParsesBackToTheSameMessage) {
   const auto config = LoadRunConfig("", {"env.human_num=13"});
   ASSERT_TRUE(config.ok());
