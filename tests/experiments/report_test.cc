@@ -178,6 +178,28 @@ TEST_F(ReportTest, ReferenceCurveIsDrawnBesideTheRuns) {
       << broken.status();
 }
 
+// A run's config.textproto is read as written, not revalidated: a GST run
+// whose predictor file is not where the run found it is still reported.
+TEST_F(ReportTest, RunWhosePredictorFileMovedIsStillReported) {
+  const std::string gst = root_ + "/gst_s1";
+  std::filesystem::rename(FixtureRun(root_, "gst_tmp", {"reward.kind=crowdnav"}, 0.5, false), gst);
+  std::string config = ReadFileOrDie(gst + "/config.textproto");
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"predictor: \"const_vel\"", "predictor: \"gst\""},
+           {"predictor_model: \"\"", "predictor_model: \"moved/gst.pt\""}}) {
+    const size_t at = config.find(from);
+    ASSERT_NE(at, std::string::npos) << from << " in " << config;
+    config.replace(at, from.size(), to);
+  }
+  WriteOrDie(gst + "/config.textproto", config);
+  ReportOptions o = Options(root_ + "/gst.md");
+  o.dirs = {gst};
+  const auto written = WriteReport(o);
+  ASSERT_TRUE(written.ok()) << written.status();
+  EXPECT_NE(ReadFileOrDie(root_ + "/gst.md").find("| GST + HH Attn | 20 | 1 | 50.0 |"),
+            std::string::npos);
+}
+
 TEST_F(ReportTest, ErrorsNameTheDirectory) {
   ReportOptions o = Options(root_ + "/r.md");
   o.dirs = {root_ + "/nothing_here"};
