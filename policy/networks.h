@@ -84,6 +84,14 @@ class ActorCriticImpl : public torch::nn::Module {
   ActorCriticOutput Forward(const torch::Tensor& obs, const torch::Tensor& hidden,
                             const torch::Tensor& starts);
 
+  // One inference step (T = 1), without autograd: Forward's function for
+  // obs [B, D], hidden [B, G], starts [B], computed directly (a dozen matrix
+  // products and plain loops instead of ~150 LibTorch ops;
+  // policy/inference_step.cc). Equal to Forward up to float rounding
+  // (tests/policy/policy_test.cc). What Act() runs.
+  ActorCriticOutput Step(const torch::Tensor& obs, const torch::Tensor& hidden,
+                         const torch::Tensor& starts);
+
   const NetworkDims& dims() const { return dims_; }
   torch::Tensor log_std() const { return log_std_; }
   int64_t ParameterCount() const;

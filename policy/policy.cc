@@ -28,7 +28,7 @@ ActResult Act(ActorCritic& net, const torch::Tensor& obs, const torch::Tensor& h
               const torch::Tensor& starts, bool deterministic,
               at::Generator* generator) {
   torch::NoGradGuard no_grad;
-  const ActorCriticOutput out = net->Forward(obs, hidden, starts);
+  const ActorCriticOutput out = net->Step(obs, hidden, starts);
   ActResult r;
   if (deterministic) {
     r.action = out.mean;

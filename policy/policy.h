@@ -34,7 +34,7 @@ int SlotSizeFor(const v1::EnvConfig& env);
 // changed by --set must still fit its network.
 absl::Status CheckSlotSize(const v1::EnvConfig& env, const ActorCritic& net);
 
-// One inference step without gradients. obs: [B, D]; hidden: [B, G];
+// One inference step without gradients (ActorCriticImpl::Step). obs: [B, D]; hidden: [B, G];
 // starts: [B] (1 = first step of an episode, the state is zeroed).
 // deterministic: the Gaussian mean; else a sample drawn with `generator`.
 ActResult Act(ActorCritic& net, const torch::Tensor& obs, const torch::Tensor& hidden,

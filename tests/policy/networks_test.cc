@@ -4,6 +4,7 @@
 
 #include <set>
 
+#include "absl/strings/str_cat.h"
 #include "config/config.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
@@ -106,6 +107,40 @@ TEST(NetworksTest, BatchedForwardMatchesOneRowAtATime) {
       EXPECT_TRUE(torch::allclose(all.hidden[r], one.hidden[0], 1e-5, 1e-6)) << "row " << r;
     }
     EXPECT_GE(visible_counts.size(), 2u) << "the rows should differ in visible humans";
+  }
+}
+
+// Step (the inference path Act runs) computes Forward's function for one
+// step: every kind, rows with different numbers of visible humans, a row
+// with none visible (the dummy slot), episode starts, no human slots at all.
+TEST(NetworksTest, StepMatchesForward) {
+  for (const char* kind : {"lite", "crowdnav", "dsrnn"}) {
+    for (int humans : {20, 5, 0}) {
+      SCOPED_TRACE(absl::StrCat(kind, ", ", humans, " humans"));
+      const v1::RunConfig config =
+          Config({std::string("policy.kind=") + kind, absl::StrCat("env.human_num=", humans)});
+      auto net = MakeNetwork(config);
+      ASSERT_TRUE(net.ok());
+      torch::Tensor obs =
+          torch::cat({Observations(config, 1425, 3), Observations(config, 1431, 3)});
+      const int64_t n = obs.size(0);
+      const int64_t slots = HumanSlots(static_cast<int>(obs.size(1)), (*net)->dims().slot_size);
+      // Row 2 sees nobody (its mask, after the robot's 9 numbers and the slots).
+      const int64_t mask_at = 9 + slots * (*net)->dims().slot_size;
+      if (slots > 0) obs[2].slice(0, mask_at, mask_at + slots).zero_();
+      const torch::Tensor hidden = torch::randn({n, (*net)->dims().gru_hidden});
+      const torch::Tensor starts = torch::tensor({1.0f, 0.0f, 0.0f, 1.0f, 0.0f, 1.0f});
+      torch::NoGradGuard no_grad;
+      const ActorCriticOutput forward = (*net)->Forward(obs, hidden, starts);
+      const ActorCriticOutput step = (*net)->Step(obs, hidden, starts);
+      ASSERT_EQ(step.mean.sizes(), forward.mean.sizes());
+      ASSERT_EQ(step.value.sizes(), forward.value.sizes());
+      ASSERT_EQ(step.hidden.sizes(), forward.hidden.sizes());
+      EXPECT_TRUE(torch::allclose(step.mean, forward.mean, 1e-4, 1e-5))
+          << step.mean << forward.mean;
+      EXPECT_TRUE(torch::allclose(step.value, forward.value, 1e-4, 1e-5));
+      EXPECT_TRUE(torch::allclose(step.hidden, forward.hidden, 1e-4, 1e-5));
+    }
   }
 }
 
