@@ -2,7 +2,7 @@
 // for one step of a few envs, dispatches ~150 small LibTorch ops (slicing,
 // masks, packing, the attention's layout changes, GRU gates); here the same
 // function is a dozen matrix products (LibTorch's addmm, so its BLAS) on
-// buffers the call allocates, and plain loops for the rest. It reads the
+// per-thread buffers, and plain loops for the rest. It reads the
 // module's parameters at every call, so it always acts with the weights the
 // module holds.
 #include <algorithm>
