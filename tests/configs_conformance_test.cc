@@ -87,12 +87,6 @@ TEST(ConfigsConformanceTest, EveryShippedConfigRunsFiniteBoundedDeterministic) {
   }
 }
 
-}  // namespace
-}  // namespace crowdrl
-
-namespace crowdrl {
-namespace {
-
 // The paper rows keep the paper's world and PPO whatever the embedded
 // default (a 5-human quick start with lr 1e-3, decay and return scaling).
 TEST(ConfigsConformanceTest, PaperConfigsSetThePapersCrowdAndPpo) {
@@ -111,12 +105,6 @@ TEST(ConfigsConformanceTest, PaperConfigsSetThePapersCrowdAndPpo) {
   }
   EXPECT_GE(paper, 7);
 }
-
-}  // namespace
-}  // namespace crowdrl
-
-namespace crowdrl {
-namespace {
 
 // configs/crowdrl/<row>_10m.textproto is the recipe of the shipped model
 // models/<row>: both resolve to the same config, field for field.
