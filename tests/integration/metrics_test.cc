@@ -101,14 +101,22 @@ TEST(MetricsTest, LivePagesPassPromtoolAndMatchTheDocsDashboardAndAlerts) {
                                    "--set", "ppo.total_env_steps=100000000"};
   args.insert(args.end(), kQuick.begin(), kQuick.end());
   auto learner = ChildProcess::Start(args, dir + "/learner.log");
-  ASSERT_TRUE(WaitFor([&] { return std::filesystem::exists(dir + "/metrics.address"); }, 60))
+  // The metrics server starts before the gRPC server: wait for both files, not just the first.
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        return std::filesystem::exists(dir + "/metrics.address") &&
+               std::filesystem::exists(dir + "/learner.address");
+      },
+      60))
       << ReadFileOrDie(dir + "/learner.log");
   const std::string learner_metrics = Trimmed(ReadFileOrDie(dir + "/metrics.address"));
   const std::string address = Trimmed(ReadFileOrDie(dir + "/learner.address"));
   auto actor = ChildProcess::Start(
       {"actor", "--learner=" + address, "--metrics_address=127.0.0.1:0"}, dir + "/actor.log");
   std::string actor_metrics;
-  ASSERT_TRUE(WaitFor([&] { return !(actor_metrics = LoggedMetricsAddress(dir + "/actor.log")).empty(); }, 60));
+  ASSERT_TRUE(WaitFor(
+      [&] { return !(actor_metrics = LoggedMetricsAddress(dir + "/actor.log")).empty(); }, 60))
+      << ReadFileOrDie(dir + "/actor.log");
   std::string learner_page, actor_page;
   ASSERT_TRUE(WaitFor(
       [&] {
