@@ -148,12 +148,16 @@ void RunsSection(Writer& w, const std::vector<Group>& groups) {
   w.Emit(runs);
 }
 
-// Table 1: each method at its training crowd.
+// Table 1: each method at its training crowd; the paper's metrics, then how
+// the other episodes ended (the paper prints SR only), then the paper's row.
 void Table1Section(Writer& w, const std::vector<Group>& groups) {
+  constexpr Metric kOurs[] = {kSr, kNt, kPl, kItr, kSd, kCollision, kTimeout};
   Table t1;
-  t1.caption = "Shaped like the paper's Table 1: each method at its training crowd size.";
+  t1.caption =
+      "Shaped like the paper's Table 1: each method at its training crowd size; collision and "
+      "timeout rates beside (the paper does not print them).";
   t1.header = {"method", "humans", "seeds"};
-  for (Metric m : kPaperMetrics) t1.header.push_back(MetricLabel(m));
+  for (Metric m : kOurs) t1.header.push_back(MetricLabel(m));
   for (Metric m : kPaperMetrics) t1.header.push_back(absl::StrCat("paper ", MetricLabel(m)));
   for (const Group& g : groups) {
     const int humans = g.runs.front().info.config.env().human_num();
@@ -163,10 +167,10 @@ void Table1Section(Writer& w, const std::vector<Group>& groups) {
       const EvalRow* row = r.eval.has_value() ? RowFor(*r.eval, humans) : nullptr;
       if (row == nullptr) continue;
       ++n;
-      for (Metric m : kPaperMetrics) values[m].push_back(row->m[m]);
+      for (Metric m : kOurs) values[m].push_back(row->m[m]);
     }
     std::vector<std::string> row = {g.method, absl::StrCat(humans), absl::StrCat(n)};
-    for (Metric m : kPaperMetrics) row.push_back(FormatSpread(m, SpreadOf(values[m])));
+    for (Metric m : kOurs) row.push_back(FormatSpread(m, SpreadOf(values[m])));
     const PaperRow* paper = humans == 20 ? PaperTable1Row(g.method.c_str()) : nullptr;
     for (Metric m : kPaperMetrics) {
       row.push_back(paper == nullptr ? "-"

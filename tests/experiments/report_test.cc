@@ -96,14 +96,17 @@ TEST_F(ReportTest, MarkdownTablesBesideThePaperAndFigureFiles) {
   const auto written = WriteReport(Options(root_ + "/out/report.md"));
   ASSERT_TRUE(written.ok()) << written.status();
   const std::string md = ReadFileOrDie(root_ + "/out/report.md");
-  // Table 1: two seeds of the baseline (SR 40 %, 60 %), one of ours; the
-  // paper's Const vel + HH Attn (79.0) and With Ours (92.0) rows beside.
+  // Table 1: two seeds of the baseline (SR 40 %, 60 %; the fixture's other
+  // episodes all collide), one of ours; the paper's Const vel + HH Attn (79.0)
+  // and With Ours (92.0) rows beside.
   EXPECT_NE(md.find("| Const vel + HH Attn | 20 | 2 | 50.0 ± 14.1 | 20.00 ± 0.00 | 22.00 ± 0.00 | "
-                    "5.0 ± 0.0 | 0.40 ± 0.00 | 79.0 | 23.48 | 28.70 | 3.74 | 0.43 |"),
+                    "5.0 ± 0.0 | 0.40 ± 0.00 | 50.0 ± 14.1 | 0.0 ± 0.0 | "
+                    "79.0 | 23.48 | 28.70 | 3.74 | 0.43 |"),
             std::string::npos)
       << md;
   EXPECT_NE(md.find("| Const vel + HH Attn With Ours | 20 | 1 | 70.0 |"), std::string::npos);
-  EXPECT_NE(md.find("| 92.0 | 16.98 | 22.66 | 5.82 | 0.41 |"), std::string::npos);
+  EXPECT_NE(md.find("| 0.40 | 30.0 | 0.0 | 92.0 | 16.98 | 22.66 | 5.82 | 0.41 |"),
+            std::string::npos);
   // Table 2: density rows, ours beside the paper's "Ours" (30 humans: 82.0).
   EXPECT_NE(md.find("| 30 | 0.208 | Const vel + HH Attn With Ours | 1 | 60.0 | 18.00 | 23.00 | 3.0 | Ours |"),
             std::string::npos)
