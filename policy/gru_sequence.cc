@@ -2,13 +2,13 @@
 
 #include <cmath>
 
+#include "policy/raw_kernels.h"
+
 namespace crowdrl::policy {
 namespace {
 
 using torch::autograd::AutogradContext;
 using torch::autograd::tensor_list;
-
-inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 class GruRecurrenceFunction
     : public torch::autograd::Function<GruRecurrenceFunction> {

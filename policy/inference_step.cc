@@ -12,23 +12,17 @@
 #include <vector>
 
 #include "policy/networks.h"
+#include "policy/raw_kernels.h"
 
 namespace crowdrl::policy {
 namespace {
 
 namespace nn = torch::nn;
 
-constexpr int kRobotSize = 9;
-constexpr int kRobotNodeSize = 7;
-
 // y [rows, out] = x [rows, in] W^T + b.
 void Dense(const torch::Tensor& weight, const torch::Tensor& bias, const float* x, int64_t rows,
            float* y) {
-  if (rows == 0) return;
-  const torch::Tensor in =
-      torch::from_blob(const_cast<float*>(x), {rows, weight.size(1)}, torch::kFloat32);
-  torch::Tensor out = torch::from_blob(y, {rows, weight.size(0)}, torch::kFloat32);
-  torch::addmm_out(out, bias, in, weight.t());
+  AffineRows(weight.t(), bias, x, rows, y);
 }
 
 void Dense(const nn::LinearImpl& layer, const float* x, int64_t rows, float* y) {
@@ -80,14 +74,6 @@ float* Zeroed(Buffer which, int64_t size) {
   std::fill_n(p, size, 0.0f);
   return p;
 }
-
-// tanh and the logistic function through expf: glibc's tanhf (expm1f) took
-// ~10 % of an actor's step. Absolute error ~1e-7.
-inline float FastTanh(float x) {
-  const float e = std::exp(-2.0f * std::fabs(x));
-  return std::copysign((1.0f - e) / (1.0f + e), x);
-}
-inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 void Relu(float* v, int64_t n) {
   for (int64_t i = 0; i < n; ++i) v[i] = std::max(v[i], 0.0f);

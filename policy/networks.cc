@@ -17,9 +17,6 @@ namespace {
 
 namespace nn = torch::nn;
 
-constexpr int kRobotSize = 9;
-constexpr int kRobotNodeSize = 7;
-
 nn::Linear OrthoLinear(int in, int out, double gain) {
   nn::Linear linear(in, out);
   torch::NoGradGuard no_grad;

@@ -58,6 +58,12 @@ struct NetworkDims {
 // Dims of policy.kind for the given observation slot size.
 absl::StatusOr<NetworkDims> DimsFor(const v1::PolicyConfig& config, int slot_size);
 
+// The observation's robot part (see env/crowd_env.h): kRobotSize floats, the
+// first kRobotNodeSize of them the robot node, the rest its velocity; then the
+// human slots and their visibility mask.
+inline constexpr int kRobotSize = 9;
+inline constexpr int kRobotNodeSize = 7;
+
 // The observation split the network reads (see env/crowd_env.h).
 struct ObsView {
   torch::Tensor robot;   // [B, 9]

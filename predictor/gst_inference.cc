@@ -8,6 +8,7 @@
 
 #include "Eigen/Core"
 #include "env/check.h"
+#include "policy/raw_kernels.h"
 
 namespace crowdrl::predictor {
 namespace {
@@ -69,11 +70,7 @@ GstInference::Dense GstInference::MakeDense(const torch::Tensor& weight, const t
 }
 
 void GstInference::Apply(const Dense& layer, const float* in, int64_t rows, float* out) {
-  if (rows == 0) return;
-  const torch::Tensor x =
-      torch::from_blob(const_cast<float*>(in), {rows, layer.wt.size(0)}, torch::kFloat32);
-  torch::Tensor y = torch::from_blob(out, {rows, layer.wt.size(1)}, torch::kFloat32);
-  torch::addmm_out(y, layer.bias, x, layer.wt);
+  policy::AffineRows(layer.wt, layer.bias, in, rows, out);
 }
 
 GstInference::GstInference(GstNetImpl& net) : dims_(net.dims()) {
