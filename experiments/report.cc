@@ -294,13 +294,8 @@ absl::Status CurvesSection(Writer& w, const std::vector<Group>& groups,
       }
     }
     const std::string ref_column = std::string(column) == "entropy" ? "entropy_per_dim" : column;
-    if (reference.has_value() && reference->columns.count(ref_column) != 0) {
-      Series s;
-      s.name = options.reference_name;
-      s.x = reference->columns.at("env_steps");
-      s.y = Smooth(reference->columns.at(ref_column), kSmoothUpdates / 20 + 1);
-      Thin(&s, kMaxPlotPoints);
-      series.push_back(std::move(s));
+    if (auto s = ReferenceSeries(reference, ref_column, options.reference_name)) {
+      series.push_back(*std::move(s));
     }
     PlotOptions o;
     o.title = label;
@@ -331,6 +326,24 @@ absl::Status EpisodesSection(Writer& w, const std::vector<Group>& groups,
 }
 
 }  // namespace
+
+std::optional<Series> ReferenceSeries(const std::optional<Curves>& reference,
+                                      const std::string& column, const std::string& name,
+                                      double max_env_steps) {
+  if (!reference.has_value() || reference->columns.count(column) == 0) return std::nullopt;
+  const std::vector<double>& x = reference->columns.at("env_steps");
+  const std::vector<double> y = Smooth(reference->columns.at(column), kSmoothUpdates / 20 + 1);
+  Series s;
+  s.name = name;
+  for (size_t i = 0; i < x.size() && i < y.size(); ++i) {
+    if (x[i] > max_env_steps) break;
+    s.x.push_back(x[i]);
+    s.y.push_back(y[i]);
+  }
+  if (s.x.empty()) return std::nullopt;
+  Thin(&s, kMaxPlotPoints);
+  return s;
+}
 
 std::string MethodName(const v1::RunConfig& config) {
   std::string net;
@@ -372,7 +385,9 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
     Table1Section(w, groups);
     Table2Section(w, groups);
   }
-  for (const std::string& dir : grids) CROWDRL_RETURN_IF_ERROR(GridSection(w, dir));
+  for (const std::string& dir : grids) {
+    CROWDRL_RETURN_IF_ERROR(GridSection(w, dir, reference, options.reference_name));
+  }
   if (!groups.empty()) CROWDRL_RETURN_IF_ERROR(CurvesSection(w, groups, reference, options));
   if (!groups.empty() && options.render_episode && options.render_episodes > 0) {
     CROWDRL_RETURN_IF_ERROR(EpisodesSection(w, groups, options));

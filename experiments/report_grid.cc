@@ -1,9 +1,9 @@
 // `crowdrl report`'s grid section: Table 3 (or a generic grid table), the
 // cells' training curves and the heatmaps.
-#include "experiments/report_parts.h"
-
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,20 +16,24 @@
 #include "config/config.h"
 #include "config/enum_spelling.h"
 #include "experiments/grid.h"
+#include "experiments/report_parts.h"
 
 namespace crowdrl::experiments {
 namespace {
 
 namespace fs = std::filesystem;
 
-// Training curves of a grid, like the paper's Figs. 5-6: one panel per value
-// of the first parameter, one line per value of the others (seed 0 of each
-// combination), episode return against env steps.
+// Training curves of a grid, like the paper's Figs. 5-6: per value of the
+// first parameter a row of two panels, episode return (with the reference
+// curve over the same env steps, when given) and training success rate, one
+// line per value of the others (seed 0 of each combination).
 absl::Status GridCurves(Writer& w, const std::string& dir, const GridSpec& spec,
-                        const std::vector<GridCell>& cells) {
+                        const std::vector<GridCell>& cells, const std::optional<Curves>& reference,
+                        const std::string& reference_name) {
   std::vector<std::pair<std::vector<Series>, PlotOptions>> plots;
   for (const std::string& first : spec.params[0].values) {
-    std::vector<Series> series;
+    std::vector<Series> returns, successes;
+    double max_env_steps = 0;
     for (const GridCell& cell : cells) {
       if (cell.seed_index != 0 || cell.assignments[0].second != first) continue;
       const std::string path = absl::StrCat(dir, "/cells/", cell.DirName(), "/curves.csv");
@@ -42,32 +46,45 @@ absl::Status GridCurves(Writer& w, const std::string& dir, const GridSpec& spec,
         rest.push_back(absl::StrCat(path_p.substr(path_p.rfind('.') + 1), "=",
                                     cell.assignments[p].second));
       }
-      Series s;
-      s.name = rest.empty() ? first : absl::StrJoin(rest, " ");
-      s.x = curves.columns.at("env_steps");
-      s.y = Smooth(curves.columns.at("mean_return"), kSmoothUpdates);
-      Thin(&s, kMaxPlotPoints);
-      series.push_back(std::move(s));
+      const std::vector<double>& x = curves.columns.at("env_steps");
+      if (!x.empty()) max_env_steps = std::max(max_env_steps, x.back());
+      for (const char* column : {"mean_return", "success_rate"}) {
+        if (!curves.columns.count(column)) continue;
+        Series s;
+        s.name = rest.empty() ? first : absl::StrJoin(rest, " ");
+        s.x = x;
+        s.y = Smooth(curves.columns.at(column), kSmoothUpdates);
+        Thin(&s, kMaxPlotPoints);
+        (std::string(column) == "mean_return" ? returns : successes).push_back(std::move(s));
+      }
     }
-    if (series.empty()) continue;
-    PlotOptions o;
+    if (returns.empty()) continue;
+    if (auto s = ReferenceSeries(reference, "mean_return", reference_name, max_env_steps)) {
+      returns.push_back(*std::move(s));
+    }
     const std::string& p0 = spec.params[0].path;
-    o.title = absl::StrCat("episode return, ", p0.substr(p0.rfind('.') + 1), " = ", first);
-    o.x_label = "env steps";
-    o.width = 460;
-    o.height = 300;
-    plots.emplace_back(std::move(series), o);
+    const std::string value = absl::StrCat(p0.substr(p0.rfind('.') + 1), " = ", first);
+    for (auto* series : {&returns, &successes}) {
+      PlotOptions o;
+      o.title =
+          absl::StrCat(series == &returns ? "episode return, " : "training success rate, ", value);
+      o.x_label = "env steps";
+      o.width = 460;
+      o.height = 300;
+      plots.emplace_back(std::move(*series), o);
+    }
   }
   if (plots.empty()) return absl::OkStatus();
   return w.Figure(absl::StrCat(SafeName(fs::path(dir).filename().string()), "_curves"),
                   PlotGrid(plots, 2),
-                  absl::StrCat("training return of the cells of ", dir, " (moving average of ",
-                               kSmoothUpdates, " updates)"));
+                  absl::StrCat("training return and success rate of the cells of ", dir,
+                               " (moving average of ", kSmoothUpdates, " updates)"));
 }
 
 }  // namespace
 
-absl::Status GridSection(Writer& w, const std::string& dir) {
+absl::Status GridSection(Writer& w, const std::string& dir, const std::optional<Curves>& reference,
+                         const std::string& reference_name) {
   CROWDRL_ASSIGN_OR_RETURN(const std::string text, ReadFileToString(dir + "/grid.txt"));
   CROWDRL_ASSIGN_OR_RETURN(const GridSpec spec, ParseGridDescription(text, dir + "/grid.txt"));
   CROWDRL_ASSIGN_OR_RETURN(const std::vector<GridCell> cells,
@@ -131,7 +148,7 @@ absl::Status GridSection(Writer& w, const std::string& dir) {
     t.rows.push_back(std::move(row));
   }
   w.Emit(t);
-  CROWDRL_RETURN_IF_ERROR(GridCurves(w, dir, spec, cells));
+  CROWDRL_RETURN_IF_ERROR(GridCurves(w, dir, spec, cells, reference, reference_name));
   for (const char* name : {"heatmap_sr", "heatmap_itr"}) {
     const std::string path = absl::StrCat(dir, "/", name, ".svg");
     if (!fs::exists(path)) continue;

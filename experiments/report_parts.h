@@ -7,6 +7,8 @@
 #define CROWDRL_EXPERIMENTS_REPORT_PARTS_H_
 
 #include <cstddef>
+#include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,9 +62,19 @@ class Writer {
   std::vector<std::string> written_;
 };
 
-// Table 3 (or a generic grid table), the cells' training curves and the
-// heatmaps of one `crowdrl grid` directory (report_grid.cc).
-absl::Status GridSection(Writer& w, const std::string& dir);
+// The reference curve's (--reference) `column` as a plot series named
+// `name`, smoothed like the runs' curves (its rows are 20 updates apart);
+// points beyond max_env_steps are left out. Nothing without a reference, the
+// column, or a point in range.
+std::optional<Series> ReferenceSeries(
+    const std::optional<Curves>& reference, const std::string& column, const std::string& name,
+    double max_env_steps = std::numeric_limits<double>::infinity());
+
+// Table 3 (or a generic grid table), the cells' training curves (return, with
+// the reference beside it, and success rate) and the heatmaps of one
+// `crowdrl grid` directory (report_grid.cc).
+absl::Status GridSection(Writer& w, const std::string& dir, const std::optional<Curves>& reference,
+                         const std::string& reference_name);
 
 }  // namespace crowdrl::experiments
 

@@ -174,6 +174,20 @@ TEST_F(ReportTest, ReferenceCurveIsDrawnBesideTheRuns) {
   EXPECT_GE(panels, 3u);  // return, value loss, entropy (each legend names it)
   const std::string md = ReadFileOrDie(root_ + "/ref/report.md");
   EXPECT_NE(md.find("its entropy per dimension doubled"), std::string::npos);
+  // The grid's curves show the reference over the cells' env steps only: the
+  // finished cell's 5 updates (2,400 steps) end before its first point...
+  const std::string grid_curves = root_ + "/ref/report_files/grid_curves.svg";
+  EXPECT_EQ(ReadFileOrDie(grid_curves).find("CrowdNav++ (reference)"), std::string::npos);
+  EXPECT_NE(ReadFileOrDie(grid_curves).find("training success rate, sigma = 8"), std::string::npos);
+  // ...and 30 updates (14,400 steps) reach it.
+  const auto cells = ExpandGrid(
+      {{"reward.adaptive.sigma", {"6", "8"}}, {"reward.adaptive.decay_rate", {"0.1"}}}, 1, 0);
+  ASSERT_TRUE(cells.ok());
+  WriteOrDie(grid_ + "/cells/" + (*cells)[1].DirName() + "/curves.csv",
+             crowdrl::testing::FixtureCurves(30));
+  ASSERT_TRUE(WriteReport(o).ok());
+  EXPECT_NE(ReadFileOrDie(grid_curves).find("CrowdNav++ (reference)"), std::string::npos);
+  EXPECT_EQ(crowdrl::testing::CheckXml(ReadFileOrDie(grid_curves)), "");
   WriteOrDie(o.reference_csv, "updates,env_steps,mean_return\n20,10080,-19.5\n");
   const auto broken = WriteReport(o);
   ASSERT_FALSE(broken.ok());
