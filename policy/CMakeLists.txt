@@ -1,7 +1,8 @@
 # LibTorch networks and inference, shared by actors and the learner.
 add_library(crowdrl_policy
   allocator.cc blas_guard.cc chunk_codec.cc gru_sequence.cc inference_step.cc
-  learned_robot_policy.cc networks.cc policy.cc rollout.cc small_bmm.cc weights.cc)
+  learned_robot_policy.cc networks.cc packed_attention.cc policy.cc rollout.cc small_bmm.cc
+  weights.cc)
 add_library(crowdrl::policy ALIAS crowdrl_policy)
 target_include_directories(crowdrl_policy PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crowdrl_policy

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "policy/networks.h"
+#include "policy/packed_attention.h"
 #include "policy/raw_kernels.h"
 
 namespace crowdrl::policy {
@@ -80,18 +81,6 @@ void Relu(float* v, int64_t n) {
 }
 void Tanh(float* v, int64_t n) {
   for (int64_t i = 0; i < n; ++i) v[i] = FastTanh(v[i]);
-}
-
-// p[0..n) <- softmax(p[0..n)).
-void SoftmaxInPlace(float* p, int64_t n) {
-  float top = -std::numeric_limits<float>::infinity();
-  for (int64_t j = 0; j < n; ++j) top = std::max(top, p[j]);
-  float sum = 0.0f;
-  for (int64_t j = 0; j < n; ++j) {
-    p[j] = std::exp(p[j] - top);
-    sum += p[j];
-  }
-  for (int64_t j = 0; j < n; ++j) p[j] /= sum;
 }
 
 }  // namespace
@@ -178,29 +167,9 @@ ActorCriticOutput ActorCriticImpl::Step(const torch::Tensor& obs_in, const torch
       Dense(in_proj_weight_, in_proj_bias_, e, n, qkv);
     }
     // Scaled dot-product attention per sample and head over its own slots.
-    float* z = Zeroed(kZ, n * a);
-    float* p = Buf(kScores, h);
-    const float scale = 1.0f / std::sqrt(static_cast<float>(hd));
-    for (int64_t b = 0; b < batch; ++b) {
-      const int64_t r0 = first[b], m = first[b + 1] - r0;
-      for (int64_t head = 0; head < heads; ++head) {
-        for (int64_t i = 0; i < m; ++i) {
-          const float* q = qkv + (r0 + i) * 3 * a + head * hd;
-          for (int64_t j = 0; j < m; ++j) {
-            const float* k = qkv + (r0 + j) * 3 * a + a + head * hd;
-            float dot = 0.0f;
-            for (int64_t c = 0; c < hd; ++c) dot += q[c] * k[c];
-            p[j] = dot * scale;
-          }
-          SoftmaxInPlace(p, m);
-          float* zi = z + (r0 + i) * a + head * hd;
-          for (int64_t j = 0; j < m; ++j) {
-            const float* v = qkv + (r0 + j) * 3 * a + 2 * a + head * hd;
-            for (int64_t c = 0; c < hd; ++c) zi[c] += p[j] * v[c];
-          }
-        }
-      }
-    }
+    float* z = Buf(kZ, n * a);
+    AttendWithinGroups(qkv, qkv + a, qkv + 2 * a, 3 * a, first.data(), batch, heads, hd, z, a,
+                       /*weights=*/nullptr);
     float* projected = Buf(kProjected, n * a);
     Dense(*out_proj_, z, n, projected);
     Dense(LinearAt(spatial_linear_, 0), projected, n, features);

@@ -10,7 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "config/enum_spelling.h"
 #include "policy/gru_sequence.h"
-#include "policy/small_bmm.h"
+#include "policy/packed_attention.h"
 
 namespace crowdrl::policy {
 namespace {
@@ -143,9 +143,9 @@ ActorCriticImpl::ActorCriticImpl(const NetworkDims& d) : dims_(d) {
 ActorCriticImpl::PackedHumans ActorCriticImpl::EncodeHumans(const torch::Tensor& humans,
                                                             const torch::Tensor& mask) {
   // Hidden slots contribute exactly nothing (their keys are masked, their
-  // robot-human attention weight is 0), so the per-slot layers run on the
-  // taking-part slots only, packed; only the self-attention itself needs the
-  // padded [B, H] layout (hidden slots there are zeros and never keys).
+  // robot-human attention weight is 0), so every layer runs on the
+  // taking-part slots only, packed sample by sample, and the self-attention
+  // attends within each sample's rows (PackedSelfAttention).
   const int64_t b = humans.size(0), h = humans.size(1);
   PackedHumans out;
   out.index = mask.reshape({b * h}).nonzero().squeeze(1);
@@ -159,45 +159,37 @@ ActorCriticImpl::PackedHumans ActorCriticImpl::EncodeHumans(const torch::Tensor&
   // input projection, scaled dot products per head, key padding mask, output
   // projection), written out here.
   const torch::Tensor e = human_embed_->forward(slots);  // [N, A]
-  const int64_t heads = dims_.attn_heads, d = dims_.attn_size / heads;
-  const std::vector<torch::Tensor> w = in_proj_weight_.chunk(3, 0);
-  const std::vector<torch::Tensor> bias = in_proj_bias_.chunk(3, 0);
-  const torch::Tensor zeros = torch::zeros({b * h, dims_.attn_size}, e.options());
-  // [B * heads, H, d]: one small matrix per sample and head. SmallBmm runs
-  // them in one loop (LibTorch's CPU bmm dispatches per matrix).
-  auto project = [&](torch::nn::Linear& pre, int i) {
+  // q, k, v side by side, [N, 3A].
+  torch::Tensor qkv;
+  if (!dims_.pre_qkv) {
+    qkv = torch::nn::functional::linear(e, in_proj_weight_, in_proj_bias_);
+  } else {
     // crowdnav: two linear maps in a row, W_i (W_pre e + b_pre) + b_i. With
     // more rows than features (training minibatches) they are taken as one
     // map with weight W_i W_pre and bias W_i b_pre + b_i: the same function
-    // and gradients, one [N, A] x [A, A] product instead of two, for one
-    // A x A x A product (autograd carries the chain rule through it). With
-    // few rows (inference for one actor's envs) that product would cost more
-    // than it saves.
-    torch::Tensor projected;
-    if (dims_.pre_qkv && e.size(0) > dims_.attn_size) {
-      projected = torch::nn::functional::linear(
-          e, torch::mm(w[i], pre->weight),
-          torch::nn::functional::linear(pre->bias, w[i], bias[i]));
+    // and gradients, one [N, A] x [A, 3A] product instead of two, for three
+    // A x A x A products (autograd carries the chain rule through them).
+    // With few rows (inference for one actor's envs) those would cost more
+    // than they save.
+    const std::vector<torch::Tensor> w = in_proj_weight_.chunk(3, 0);
+    const std::vector<torch::Tensor> bias = in_proj_bias_.chunk(3, 0);
+    torch::nn::Linear* pres[3] = {&q_, &k_, &v_};
+    if (e.size(0) > dims_.attn_size) {
+      std::vector<torch::Tensor> weights, biases;
+      for (int i = 0; i < 3; ++i) {
+        weights.push_back(torch::mm(w[i], (*pres[i])->weight));
+        biases.push_back(torch::nn::functional::linear((*pres[i])->bias, w[i], bias[i]));
+      }
+      qkv = torch::nn::functional::linear(e, torch::cat(weights, 0), torch::cat(biases, 0));
     } else {
-      projected = torch::nn::functional::linear(dims_.pre_qkv ? pre->forward(e) : e, w[i],
-                                                bias[i]);
+      std::vector<torch::Tensor> parts;
+      for (int i = 0; i < 3; ++i) {
+        parts.push_back(torch::nn::functional::linear((*pres[i])->forward(e), w[i], bias[i]));
+      }
+      qkv = torch::cat(parts, 1);
     }
-    return zeros.index_copy(0, out.index, projected)
-        .view({b, h, heads, d})
-        .transpose(1, 2)
-        .reshape({b * heads, h, d});
-  };
-  const torch::Tensor q = project(q_, 0), k = project(k_, 1), v = project(v_, 2);
-  const torch::Tensor hidden_key =
-      mask.eq(0).view({b, 1, 1, h}).expand({b, heads, 1, h}).reshape({b * heads, 1, h});
-  torch::Tensor scores =
-      SmallBmm(q, k, /*transpose_b=*/true) * (1.0 / std::sqrt(static_cast<double>(d)));
-  scores = scores.masked_fill(hidden_key, -std::numeric_limits<float>::infinity());
-  const torch::Tensor z = SmallBmm(torch::softmax(scores, -1), v)  // [B * heads, H, d]
-                              .view({b, heads, h, d})
-                              .transpose(1, 2)
-                              .reshape({b * h, -1})
-                              .index_select(0, out.index);  // [N, A]
+  }
+  const torch::Tensor z = PackedSelfAttention(qkv, GroupStarts(out.sample, b), dims_.attn_heads);
   out.features = spatial_linear_->forward(out_proj_->forward(z));
   return out;
 }

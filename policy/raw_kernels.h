@@ -1,14 +1,17 @@
 // The few kernels shared by the hand-written inference paths — the policy's
 // one-step Step (policy/inference_step.cc), GST's batched predictor
-// (predictor/gst_inference.cc) — and the GRU recurrence of training
-// (policy/gru_sequence.cc): dense layers on raw float buffers through
-// LibTorch's addmm, so on the same BLAS as the modules they mirror.
+// (predictor/gst_inference.cc) — and the hand-written autograd nodes of
+// training (policy/gru_sequence.cc, policy/packed_attention.cc): dense layers
+// on raw float buffers through LibTorch's addmm, so on the same BLAS as the
+// modules they mirror, and the scalar functions.
 #pragma once
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace crowdrl::policy {
 
@@ -31,6 +34,18 @@ inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 inline float FastTanh(float x) {
   const float e = std::exp(-2.0f * std::fabs(x));
   return std::copysign((1.0f - e) / (1.0f + e), x);
+}
+
+// p[0..n) <- softmax(p[0..n)), the maximum subtracted first.
+inline void SoftmaxInPlace(float* p, int64_t n) {
+  float top = -std::numeric_limits<float>::infinity();
+  for (int64_t j = 0; j < n; ++j) top = std::max(top, p[j]);
+  float sum = 0.0f;
+  for (int64_t j = 0; j < n; ++j) {
+    p[j] = std::exp(p[j] - top);
+    sum += p[j];
+  }
+  for (int64_t j = 0; j < n; ++j) p[j] /= sum;
 }
 
 }  // namespace crowdrl::policy

@@ -62,7 +62,7 @@ crowdrl_test(server_test unit
        absl::strings)
 crowdrl_test(policy_test unit
   SOURCES policy/networks_test.cc policy/gru_sequence_test.cc policy/rollout_test.cc
-          policy/blas_guard_test.cc
+          policy/blas_guard_test.cc policy/packed_attention_test.cc
   LIBS crowdrl_policy crowdrl_learner_service crowdrl_config crowdrl_env crowdrl_common)
 crowdrl_test(learner_test unit
   SOURCES learner/ppo_test.cc learner/flat_adam_test.cc learner/checkpoint_test.cc
