@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "policy/raw_kernels.h"
 
@@ -63,27 +62,26 @@ class PackedSelfAttentionFunction : public torch::autograd::Function<PackedSelfA
     const float* w = weights.data_ptr<float>();
     const float* g = dz.data_ptr<float>();
     float* dx = dqkv.data_ptr<float>();
-    std::vector<float> dw, ds;
+    std::vector<float> dw;
     for (size_t grp = 0; grp + 1 < first.size(); ++grp) {
       const int64_t r0 = first[grp], m = first[grp + 1] - r0;
       dw.resize(m);
-      ds.resize(m);
       for (int64_t head = 0; head < heads; ++head) {
         const int64_t off = head * hd;
         for (int64_t i = 0; i < m; ++i, w += m) {
           const float* gi = g + (r0 + i) * a + off;
-          float mean = 0.0f;
+          float expected = 0.0f;  // sum_j w_ij dw_ij
           for (int64_t j = 0; j < m; ++j) {
             const float* v = x + (r0 + j) * stride + 2 * a + off;
             float* dv = dx + (r0 + j) * stride + 2 * a + off;
             dw[j] = Dot(gi, v, hd);
             for (int64_t c = 0; c < hd; ++c) dv[c] += w[j] * gi[c];
-            mean += w[j] * dw[j];
+            expected += w[j] * dw[j];
           }
           const float* q = x + (r0 + i) * stride + off;
           float* dq = dx + (r0 + i) * stride + off;
           for (int64_t j = 0; j < m; ++j) {
-            const float d = w[j] * (dw[j] - mean) * scale;
+            const float d = w[j] * (dw[j] - expected) * scale;
             const float* k = x + (r0 + j) * stride + a + off;
             float* dk = dx + (r0 + j) * stride + a + off;
             for (int64_t c = 0; c < hd; ++c) {
@@ -133,8 +131,7 @@ std::vector<int64_t> GroupStarts(const torch::Tensor& sample, int64_t groups) {
   const torch::Tensor s = sample.to(torch::kInt64).contiguous();
   const int64_t* id = s.data_ptr<int64_t>();
   const int64_t n = s.numel();
-  std::vector<int64_t> first(groups + 1, n);
-  first[0] = 0;
+  std::vector<int64_t> first(groups + 1);
   int64_t r = 0;
   for (int64_t g = 0; g < groups; ++g) {
     first[g] = r;
