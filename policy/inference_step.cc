@@ -190,9 +190,7 @@ ActorCriticOutput ActorCriticImpl::Step(const torch::Tensor& obs_in, const torch
     for (int64_t b = 0; b < batch; ++b) {
       const int64_t r0 = first[b], m = first[b + 1] - r0;
       for (int64_t j = 0; j < m; ++j) {
-        float dot = 0.0f;
-        for (int64_t c = 0; c < kk; ++c) dot += keys[(r0 + j) * kk + c] * query[b * kk + c];
-        w[j] = dot * temperature;
+        w[j] = Dot(keys + (r0 + j) * kk, query + b * kk, kk) * temperature;
       }
       SoftmaxInPlace(w, m);
       float* out = attended + b * f;

@@ -11,12 +11,6 @@ namespace {
 using torch::autograd::AutogradContext;
 using torch::autograd::tensor_list;
 
-float Dot(const float* a, const float* b, int64_t n) {
-  float s = 0.0f;
-  for (int64_t c = 0; c < n; ++c) s += a[c] * b[c];
-  return s;
-}
-
 int64_t WeightCount(const std::vector<int64_t>& first, int64_t heads) {
   int64_t total = 0;
   for (size_t g = 0; g + 1 < first.size(); ++g) {

@@ -27,6 +27,13 @@ inline void AffineRows(const torch::Tensor& w, const torch::Tensor& bias, const 
   torch::addmm_out(out, bias, in, w);
 }
 
+// sum_c a[c] * b[c], summed in order.
+inline float Dot(const float* a, const float* b, int64_t n) {
+  float s = 0.0f;
+  for (int64_t c = 0; c < n; ++c) s += a[c] * b[c];
+  return s;
+}
+
 inline float Sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
 // tanh through expf: glibc's tanhf (expm1f) took ~10 % of an actor's step.

@@ -230,9 +230,7 @@ void GstInference::Predict(int batch, int width, const float* positions, const u
       float top = -std::numeric_limits<float>::infinity();
       for (int e = 0; e < e_heads; ++e) {
         const float* k = pick[e] < 0 ? ghost_k : &qkv[pick[e] * 3 * d + d];
-        float s = 0.0f;
-        for (int u = 0; u < dh; ++u) s += q[off + u] * k[off + u];
-        scores[e] = s * scale;
+        scores[e] = policy::Dot(q + off, k + off, dh) * scale;
         top = std::max(top, scores[e]);
       }
       float sum = 0.0f;
