@@ -1,27 +1,31 @@
 #!/usr/bin/env bash
 # Regenerates docs/results.md's current Tables 1 and 2: Const vel + HH Attn
-# with the `crowdnav` reward and With Ours (the adaptive reward), 2 seeds
-# each, 10 M env steps per run with the recipes in configs/crowdrl/, each
-# run's best checkpoint evaluated on the 500 test cases, across crowd sizes
+# with the `crowdnav` reward and With Ours (the adaptive reward), and GST +
+# HH Attn (the `crowdnav` reward, crowdrl's GST predictor), 2 seeds each,
+# 10 M env steps per run with the recipes in configs/crowdrl/, each run's
+# best checkpoint evaluated on the 500 test cases, across crowd sizes
 # (10-30 humans) and on the 500 validation cases; then `crowdrl report` of
-# the four runs beside the paper and CrowdNav++'s own training curve.
-# About 3-5 hours on 2 cores (45-75 min per run). Every step is skipped when
+# the runs beside the paper and CrowdNav++'s own training curve.
+# About 5-8 hours on 2 cores (45-85 min per run). Every step is skipped when
 # its output exists and an interrupted run resumes, so run it again to
 # continue. Usage: scripts/reproduce_tables.sh [OUT_DIR] (default
-# runs/tables); SEEDS="0 1" and ROWS="crowdnav ours" choose a slice.
+# runs/tables); SEEDS="0 1" and ROWS (recipe names, configs/crowdrl/ROW_10m,
+# default "constvel_hhattn_crowdnav constvel_hhattn_ours gst_hhattn_crowdnav")
+# choose a slice. Runs from the repository's root, where the GST recipe
+# finds models/predictor/gst.pt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CROWDRL=${CROWDRL:-build/cli/crowdrl}
 OUT=${1:-runs/tables}
 SEEDS=${SEEDS:-"0 1"}
-ROWS=${ROWS:-"crowdnav ours"}
+ROWS=${ROWS:-"constvel_hhattn_crowdnav constvel_hhattn_ours gst_hhattn_crowdnav"}
 REFERENCE=${REFERENCE:-../shared/reference/crowdnav_training_curve_rand.csv}
 mkdir -p "$OUT"
 runs=()
 for row in $ROWS; do
-  recipe=configs/crowdrl/constvel_hhattn_${row}_10m.textproto
+  recipe=configs/crowdrl/${row}_10m.textproto
   if [ ! -f "$recipe" ]; then
-    echo "reproduce_tables: no recipe $recipe (ROWS: crowdnav, ours)" >&2
+    echo "reproduce_tables: no recipe $recipe (ROWS: the names in configs/crowdrl/ before _10m.textproto)" >&2
     exit 2
   fi
   for seed in $SEEDS; do
