@@ -1,24 +1,25 @@
 #!/usr/bin/env bash
 # Regenerates docs/results.md's current Tables 1 and 2: Const vel + HH Attn
 # with the `crowdnav` reward and With Ours (the adaptive reward), and GST +
-# HH Attn (the `crowdnav` reward, crowdrl's GST predictor), 2 seeds each,
+# HH Attn with both rewards (crowdrl's GST predictor), 2 seeds each,
 # 10 M env steps per run with the recipes in configs/crowdrl/, each run's
 # best checkpoint evaluated on the 500 test cases, across crowd sizes
 # (10-30 humans) and on the 500 validation cases; then `crowdrl report` of
 # the runs beside the paper and CrowdNav++'s own training curve.
-# About 5-8 hours on 2 cores (45-85 min per run). Every step is skipped when
+# About 5-11 hours on 2 cores (38-85 min per run, 8 runs). Every step is skipped when
 # its output exists and an interrupted run resumes, so run it again to
 # continue. Usage: scripts/reproduce_tables.sh [OUT_DIR] (default
 # runs/tables); SEEDS="0 1" and ROWS (recipe names, configs/crowdrl/ROW_10m,
-# default "constvel_hhattn_crowdnav constvel_hhattn_ours gst_hhattn_crowdnav")
-# choose a slice. Runs from the repository's root, where the GST recipe
-# finds models/predictor/gst.pt.
+# default all four: constvel_hhattn_crowdnav constvel_hhattn_ours
+# gst_hhattn_crowdnav gst_hhattn_ours)
+# choose a slice. Runs from the repository's root, where the GST recipes
+# find models/predictor/gst.pt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 CROWDRL=${CROWDRL:-build/cli/crowdrl}
 OUT=${1:-runs/tables}
 SEEDS=${SEEDS:-"0 1"}
-ROWS=${ROWS:-"constvel_hhattn_crowdnav constvel_hhattn_ours gst_hhattn_crowdnav"}
+ROWS=${ROWS:-"constvel_hhattn_crowdnav constvel_hhattn_ours gst_hhattn_crowdnav gst_hhattn_ours"}
 REFERENCE=${REFERENCE:-../shared/reference/crowdnav_training_curve_rand.csv}
 mkdir -p "$OUT"
 runs=()

@@ -123,7 +123,7 @@ TEST(ConfigsConformanceTest, RecipesAreTheShippedModelsConfigs) {
     ASSERT_TRUE(shipped.ok()) << row << ": " << shipped.status();
     EXPECT_EQ(ConfigToText(*recipe), ConfigToText(*shipped)) << path;
   }
-  EXPECT_EQ(recipes, 3);
+  EXPECT_EQ(recipes, 4);
 }
 
 }  // namespace
