@@ -62,6 +62,17 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Protobuf REQUIRED)
 find_package(Torch REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)
+# oneDNN (libdnnl-dev): the matrix products' kernels (policy/matmul.h). Found
+# by file rather than by its CMake package, which demands OpenCL's headers
+# for a GPU runtime crowdrl does not use.
+find_path(DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.h)
+find_library(DNNL_LIBRARY NAMES dnnl)
+if(NOT DNNL_INCLUDE_DIR OR NOT DNNL_LIBRARY)
+  message(FATAL_ERROR "oneDNN not found: install libdnnl-dev (scripts/setup.sh does)")
+endif()
+add_library(crowdrl_dnnl INTERFACE)
+target_include_directories(crowdrl_dnnl SYSTEM INTERFACE ${DNNL_INCLUDE_DIR})
+target_link_libraries(crowdrl_dnnl INTERFACE ${DNNL_LIBRARY})
 
 add_subdirectory(proto)
 add_subdirectory(common)

@@ -31,6 +31,7 @@
 #include "env/env_batch.h"
 #include "env/seeds.h"
 #include "policy/chunk_codec.h"
+#include "policy/matmul_metrics.h"
 #include "policy/policy.h"
 #include "policy/rollout.h"
 #include "policy/weights.h"
@@ -130,6 +131,7 @@ class Actor::Impl {
   WeightsMailbox mailbox_;
   std::unique_ptr<MetricsServer> metrics_server_;
   std::unique_ptr<ActorMetrics> metrics_;  // null without a metrics address
+  std::unique_ptr<policy::MatmulMetrics> matmul_metrics_;  // likewise
 
   // The counters that are not the outbox's.
   mutable Mutex stats_mu_;
@@ -150,6 +152,7 @@ absl::StatusOr<std::string> Actor::Impl::StartMetrics() {
   if (metrics_server_ == nullptr && !options_.metrics_address.empty()) {
     CROWDRL_ASSIGN_OR_RETURN(metrics_server_, MetricsServer::Start(options_.metrics_address));
     metrics_ = std::make_unique<ActorMetrics>(metrics_server_->registry());
+    matmul_metrics_ = std::make_unique<policy::MatmulMetrics>(metrics_server_->registry());
   }
   return metrics_server_ != nullptr ? metrics_server_->address() : std::string();
 }
@@ -249,6 +252,7 @@ v1::TrajectoryChunk Actor::Impl::CollectChunk() {
     metrics_->RecordChunk(chunk, ChunkReport{env_steps, &info.env_step_seconds,
                                              &info.inference_call_seconds, info.term_sums,
                                              info.risk_sum});
+    matmul_metrics_->Sync();
   }
   {
     MutexLock lock(&stats_mu_);

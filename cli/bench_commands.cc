@@ -38,6 +38,7 @@
 #include "learner/learner.h"
 #include "learner/local_trainer.h"
 #include "learner/op_profile.h"
+#include "policy/matmul.h"
 #include "policy/policy.h"
 #include "policy/rollout.h"
 #include "predictor/gst_inference.h"
@@ -158,7 +159,8 @@ namespace {
 // One profiled update: the ppo.* / net.* scopes (inclusive time), then the
 // ops by self time with their share, and the FLOP rate of the matrix products
 // beside a plain GEMM on this core.
-void PrintProfile(const std::string& kind, const learner::OpProfile& p) {
+// `peak`: the peak probe's GFLOP/s for the kernel in use (0: none).
+void PrintProfile(const std::string& kind, const learner::OpProfile& p, double peak = 0.0) {
   double flops = 0.0, flop_us = 0.0, self_total = 0.0;
   for (const learner::OpTime& op : p.ops) {
     if (!absl::StartsWith(op.name, "ppo.") && !absl::StartsWith(op.name, "net.")) {
@@ -192,14 +194,39 @@ void PrintProfile(const std::string& kind, const learner::OpProfile& p) {
                 op.flops > 0 ? absl::StrFormat("%.2f", op.flops / op.self_us / 1e3).c_str()
                              : "");
   }
-  std::printf("\nmatrix products: %.1f MFLOP in %.1f ms of self time (%.2f GFLOP/s); "
+  const double rate = flop_us > 0 ? flops / flop_us / 1e3 : 0.0;
+  std::printf("\nmatrix products: %.1f MFLOP in %.1f ms of self time (%.2f GFLOP/s%s); "
               "everything else: %.1f ms\n",
-              flops / 1e6, flop_us / 1e3, flop_us > 0 ? flops / flop_us / 1e3 : 0.0,
+              flops / 1e6, flop_us / 1e3, rate,
+              peak > 0 ? absl::StrFormat(", %.0f%% of the peak probe", 100.0 * rate / peak).c_str()
+                       : "",
               (self_total - flop_us) / 1e3);
   std::printf("plain sgemm on this thread: 240x64x64 %.2f, 240x128x384 %.2f, 8x128x384 %.2f, "
               "2400x512x512 %.2f GFLOP/s\n",
               learner::GemmFlops(240, 64, 64) / 1e9, learner::GemmFlops(240, 128, 384) / 1e9,
               learner::GemmFlops(8, 128, 384) / 1e9, learner::GemmFlops(2400, 512, 512) / 1e9);
+}
+
+// The peak probe: GFLOP/s of one large product (2400x512x512, the size of
+// crowdnav's biggest training products) on this thread, through each kernel
+// this machine offers. {oneDNN f32, oneDNN bf16 (0 without AVX512_BF16),
+// OpenBLAS}. Leaves the backend as it found it.
+struct PeakProbe {
+  double onednn_f32 = 0, onednn_bf16 = 0, openblas = 0;
+};
+PeakProbe ProbePeak() {
+  const policy::MatmulBackend active = policy::ActiveMatmulBackend();
+  PeakProbe p;
+  policy::SetMatmulBackend(policy::MatmulBackend::kOpenBlas);
+  p.openblas = learner::GemmFlops(2400, 512, 512) / 1e9;
+  policy::SetMatmulBackend(policy::MatmulBackend::kOneDnn);
+  p.onednn_f32 = learner::GemmFlops(2400, 512, 512) / 1e9;
+  if (policy::OneDnnHasBf16()) {
+    const policy::ScopedBf16Products bf16;
+    p.onednn_bf16 = learner::GemmFlops(2400, 512, 512) / 1e9;
+  }
+  policy::SetMatmulBackend(active);
+  return p;
 }
 
 }  // namespace
@@ -302,6 +329,23 @@ absl::Status RunBenchLearner(const CommandContext& context) {
         absl::StrCat("--seconds must be in (0, 600], got ", seconds));
   }
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  CROWDRL_ASSIGN_OR_RETURN(const v1::RunConfig base, ResolveRunConfig(context, {}));
+  const bool bf16 = base.ppo().matmul_precision() == v1::PpoConfig::BF16;
+  const PeakProbe peak = ProbePeak();
+  // What the profile's product rate is held against: the probe of the kernel
+  // the update uses.
+  const double peak_used = policy::ActiveMatmulBackend() == policy::MatmulBackend::kOpenBlas
+                               ? peak.openblas
+                               : (bf16 && peak.onednn_bf16 > 0 ? peak.onednn_bf16
+                                                               : peak.onednn_f32);
+  std::printf(
+      "matrix products: %s; ppo.matmul_precision %s\n"
+      "peak probe, one 2400x512x512 product on this thread: oneDNN f32 %.1f, oneDNN bf16 %s, "
+      "OpenBLAS %.1f GFLOP/s\n\n",
+      policy::MatmulDescription().c_str(), EnumSpelling(base.ppo().matmul_precision()).c_str(),
+      peak.onednn_f32,
+      peak.onednn_bf16 > 0 ? absl::StrFormat("%.1f", peak.onednn_bf16).c_str() : "n/a",
+      peak.openblas);
   std::printf(
       "PPO update = ppo.num_envs x ppo.num_steps samples, ppo.epochs x "
       "ppo.minibatches gradient steps, at 1 and %d update threads (ppo.update_threads); "
@@ -354,7 +398,7 @@ absl::Status RunBenchLearner(const CommandContext& context) {
       }
     }
   }
-  for (const auto& [kind, profile] : profiles) PrintProfile(kind, profile);
+  for (const auto& [kind, profile] : profiles) PrintProfile(kind, profile, peak_used);
   return absl::OkStatus();
 }
 

@@ -22,6 +22,7 @@
 #include "cli/commands.h"
 #include "cli/version.h"
 #include "policy/allocator.h"
+#include "policy/matmul.h"
 #include "predictor/gst_predictor.h"
 
 namespace crowdrl::cli {
@@ -296,7 +297,10 @@ int Main(int argc, char** argv) {
                  CommandName(*command).c_str());
     return 2;
   }
-  const absl::Status status = command->run(context);
+  // The matrix products' backend (policy/matmul.h) is read at the first
+  // product; a misspelt CROWDRL_MATMUL is an error here, not a warning later.
+  absl::Status status = policy::MatmulBackendFromEnvironment().status();
+  if (status.ok()) status = command->run(context);
   if (!status.ok()) {
     std::fprintf(stderr, "crowdrl %s: error: %s\n", CommandName(*command).c_str(),
                  std::string(status.message()).c_str());

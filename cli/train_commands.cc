@@ -34,6 +34,7 @@
 #include "google/protobuf/util/message_differencer.h"
 #include "learner/checkpoint.h"
 #include "learner/learner.h"
+#include "policy/matmul.h"
 #include "policy/policy.h"
 
 namespace crowdrl::cli {
@@ -274,6 +275,9 @@ absl::Status RunLearner(const CommandContext& context) {
                address.c_str(), security_description.c_str(),
                EnumSpelling(config.distributed().mode()).c_str(), config.ppo().num_envs(),
                config.ppo().num_steps(), Thousands(config.ppo().total_env_steps()).c_str());
+  std::fprintf(stderr, "crowdrl learner: matrix products: %s; ppo.matmul_precision %s\n",
+               policy::MatmulDescription().c_str(),
+               EnumSpelling(config.ppo().matmul_precision()).c_str());
   // Last: whoever finds the address file also finds the lines above.
   CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(run_dir + "/learner.address", address + "\n"));
   CROWDRL_RETURN_IF_ERROR(learner->Run());

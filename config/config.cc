@@ -348,6 +348,7 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
     v.PositiveAtMost("ppo.return_scaling_clip", p.return_scaling_clip(), 1e6);
   }
   v.InRange("ppo.update_threads", p.update_threads(), 0, 64);
+  v.Known("ppo.matmul_precision", p.matmul_precision());
   v.InRange("checkpoint.keep_last", c.checkpoint().keep_last(), 1, 1000);
   v.NonNegativeAtMost("checkpoint.every_updates", c.checkpoint().every_updates(), 1e9);
   v.NonNegativeAtMost("checkpoint.every_seconds", c.checkpoint().every_seconds(), kMaxSeconds);
@@ -397,7 +398,15 @@ absl::StatusOr<v1::RunConfig> LoadRunConfig(
 absl::StatusOr<v1::RunConfig> ReadWrittenConfig(const std::string& path) {
   v1::RunConfig config;
   CROWDRL_RETURN_IF_ERROR(MergeConfigFile(path, &config));
+  FillFieldsAddedLater(&config);
   return config;
+}
+
+void FillFieldsAddedLater(v1::RunConfig* config) {
+  v1::PpoConfig* ppo = config->mutable_ppo();
+  if (ppo->matmul_precision() == v1::PpoConfig::MATMUL_PRECISION_UNSPECIFIED) {
+    ppo->set_matmul_precision(v1::PpoConfig::F32);  // 2026-12-25
+  }
 }
 
 absl::StatusOr<v1::RunConfig> OverrideRunConfig(

@@ -47,6 +47,13 @@ absl::StatusOr<v1::RunConfig> OverrideRunConfig(
 // falses and zeros, which the default would turn into its own values.
 absl::StatusOr<v1::RunConfig> ReadWrittenConfig(const std::string& path);
 
+// Fields added to the schema after crowdrl had written configs: where a
+// written config (a checkpoint's, a run's config.textproto) predates one,
+// it gets the value every run had before the field existed
+// (ppo.matmul_precision: f32). ReadWrittenConfig and learner::LoadCheckpoint
+// apply it; a config a person writes is merged onto the default instead.
+void FillFieldsAddedLater(v1::RunConfig* config);
+
 // The effective config as text format, every field (the falses and zeros
 // too, optional fields when set), so that it reads back the same onto the
 // default.

@@ -92,6 +92,7 @@ absl::StatusOr<CheckpointContents> LoadCheckpoint(const std::string& path,
     const absl::Status parsed = MergeConfigText(config_text.toStringRef(),
                                                 absl::StrCat(path, " (config)"), &out.config);
     if (!parsed.ok()) return parsed;
+    FillFieldsAddedLater(&out.config);
     torch::Tensor counters;
     archive.read("counters", counters);
     if (counters.numel() != 3) {

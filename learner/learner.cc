@@ -62,6 +62,7 @@ void Learner::SyncMetrics() {
   if (metrics_ == nullptr) return;
   metrics_->SetGauges(hub_->queue_depth(), hub_->counters().bound_streams,
                       SecondsSince(last_checkpoint_time_));
+  matmul_metrics_->Sync();
 }
 
 void Learner::CountDropped(ChunkRefusal refusal, int64_t chunks) {

@@ -46,6 +46,7 @@
 #include "learner/ppo.h"
 #include "learner/run_directory.h"
 #include "learner/server.h"
+#include "policy/matmul_metrics.h"
 
 namespace crowdrl::learner {
 
@@ -148,6 +149,7 @@ class Learner {
   Mutex state_mu_;  // one writer of learner_state.txt at a time (guards the file)
   std::unique_ptr<MetricsServer> metrics_server_;
   std::unique_ptr<LearnerMetrics> metrics_;
+  std::unique_ptr<policy::MatmulMetrics> matmul_metrics_;  // with metrics_
   std::unique_ptr<LearnerHub> hub_;
   std::unique_ptr<LearnerServer> server_;
   bool resumed_ = false;

@@ -97,6 +97,7 @@ absl::Status Learner::Prepare() {
   if (!options_.metrics_address.empty()) {
     CROWDRL_ASSIGN_OR_RETURN(metrics_server_, MetricsServer::Start(options_.metrics_address));
     metrics_ = std::make_unique<LearnerMetrics>(metrics_server_->registry());
+    matmul_metrics_ = std::make_unique<policy::MatmulMetrics>(metrics_server_->registry());
     metrics_->SetPolicyVersion(version);
     hub.metrics = metrics_.get();
   }

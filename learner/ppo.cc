@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "policy/matmul.h"
 
 namespace crowdrl::learner {
 namespace {
@@ -204,6 +205,9 @@ PpoStats PpoLearner::Update(const RolloutBatch& batch) {
       auto work = [&](size_t k) {
         try {
           if (k > 0) torch::set_num_threads(intra_op_threads);
+          // ppo.matmul_precision: this thread's products (policy/matmul.h).
+          const policy::ScopedBf16Products bf16(config_.matmul_precision() ==
+                                                v1::PpoConfig::BF16);
           policy::ActorCritic& net = k == 0 ? net_ : replicas_[k - 1];
           if (k > 0) {
             torch::NoGradGuard no_grad;

@@ -144,13 +144,17 @@ void Call(Fn Functions::*fn, Args... args) {
 int64_t GuardedBlasCalls() { return guarded_calls.load(std::memory_order_relaxed); }
 int LoadedBlasCopies() { return loaded_copies.load(std::memory_order_relaxed); }
 
+void GuardedSgemm(char* ta, char* tb, int* m, int* n, int* k, float* alpha, const float* a,
+                  int* lda, const float* b, int* ldb, float* beta, float* c, int* ldc) {
+  Call(&Functions::sgemm, ta, tb, m, n, k, alpha, a, lda, b, ldb, beta, c, ldc);
+}
+
 }  // namespace crowdrl::policy
 
-// The wrappers LibTorch's calls bind to (see the header).
+// The wrappers LibTorch's calls bind to (see the header; sgemm_ is in
+// policy/matmul.cc).
 extern "C" {
 
-void sgemm_(char* ta, char* tb, int* m, int* n, int* k, float* alpha, const float* a, int* lda,
-            const float* b, int* ldb, float* beta, float* c, int* ldc);
 void dgemm_(char* ta, char* tb, int* m, int* n, int* k, double* alpha, const double* a, int* lda,
             const double* b, int* ldb, double* beta, double* c, int* ldc);
 void sgemv_(char* trans, int* m, int* n, float* alpha, const float* a, int* lda, const float* x,
@@ -162,11 +166,6 @@ void strsm_(char* side, char* uplo, char* trans, char* diag, int* m, int* n, flo
 void dtrsm_(char* side, char* uplo, char* trans, char* diag, int* m, int* n, double* alpha,
             const double* a, int* lda, double* b, int* ldb);
 
-void sgemm_(char* ta, char* tb, int* m, int* n, int* k, float* alpha, const float* a, int* lda,
-            const float* b, int* ldb, float* beta, float* c, int* ldc) {
-  crowdrl::policy::Call(&crowdrl::policy::Functions::sgemm, ta, tb, m, n, k, alpha, a, lda, b,
-                        ldb, beta, c, ldc);
-}
 void dgemm_(char* ta, char* tb, int* m, int* n, int* k, double* alpha, const double* a, int* lda,
             const double* b, int* ldb, double* beta, double* c, int* ldc) {
   crowdrl::policy::Call(&crowdrl::policy::Functions::dgemm, ta, tb, m, n, k, alpha, a, lda, b,

@@ -8,8 +8,10 @@
 // tests/policy/blas_guard_test.cc, run with the calls unguarded, failed in 2
 // of 3 runs. crowdrl's multi-threaded PPO update (ppo.update_threads > 1) and
 // parallel evaluation call LibTorch from several threads, so every binary
-// that links crowdrl_policy defines sgemm_, sgemv_, strsm_ and their double
-// versions itself; the dynamic linker binds LibTorch's calls to these.
+// that links crowdrl_policy defines sgemv_, strsm_, their double versions and
+// dgemm_ itself, and sgemm_ in policy/matmul.cc (which sends a product here
+// when it does not go to oneDNN); the dynamic linker binds LibTorch's calls
+// to these.
 // Each call runs in a copy of the BLAS library that no other thread is using
 // at that moment: the process's own (found with dlsym RTLD_NEXT) or, when
 // that one is busy, a second, third or fourth copy of the same file loaded
@@ -34,6 +36,12 @@ int64_t GuardedBlasCalls();
 // Copies of the BLAS library in use so far: 1 after the first call, more once
 // calls have overlapped (at most 4).
 int LoadedBlasCopies();
+
+// The process's own sgemm_ (OpenBLAS), run in a copy no other thread is using
+// at the moment. The sgemm_ that LibTorch's calls bind to is policy/matmul.cc's,
+// which sends the products that do not go to oneDNN here.
+void GuardedSgemm(char* ta, char* tb, int* m, int* n, int* k, float* alpha, const float* a,
+                  int* lda, const float* b, int* ldb, float* beta, float* c, int* ldc);
 
 }  // namespace crowdrl::policy
 

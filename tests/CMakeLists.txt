@@ -64,6 +64,13 @@ crowdrl_test(policy_test unit
   SOURCES policy/networks_test.cc policy/gru_sequence_test.cc policy/rollout_test.cc
           policy/blas_guard_test.cc policy/packed_attention_test.cc
   LIBS crowdrl_policy crowdrl_learner_service crowdrl_config crowdrl_env crowdrl_common)
+# policy/matmul.h as the machine is, and with oneDNN held to AVX2 (its AVX2
+# kernels give the same products; "auto" falls back to OpenBLAS).
+crowdrl_test(matmul_test unit
+  SOURCES policy/matmul_test.cc
+  LIBS crowdrl_policy crowdrl_config crowdrl_env crowdrl_common)
+gtest_discover_tests(matmul_test TEST_PREFIX "isa_avx2:" PROPERTIES LABELS unit TIMEOUT 300
+                     ENVIRONMENT ONEDNN_MAX_CPU_ISA=AVX2 DISCOVERY_TIMEOUT 60)
 crowdrl_test(learner_test unit
   SOURCES learner/ppo_test.cc learner/flat_adam_test.cc learner/checkpoint_test.cc
           learner/batch_assembler_test.cc

@@ -51,6 +51,10 @@ std::vector<Rule> Rules() {
       {"env", {}, env},
       {"common", {}, common},
       {"config", {}, config},
+      // oneDNN's C API only where the products are dispatched, Prometheus
+      // only for their counters.
+      {"policy", {"matmul"}, with({"oneapi"}, policy)},
+      {"policy", {"matmul_metrics"}, with({"prometheus"}, policy)},
       {"policy", {}, policy},
       // The torch-free session parts (actor/CMakeLists.txt).
       {"actor",

@@ -229,6 +229,23 @@ TEST(ConfigTest, WrittenConfigReadsOntoAnEmptyMessage) {
   ASSERT_TRUE(onto_default.ok()) << onto_default.status();
   EXPECT_TRUE(onto_default->ppo().linear_lr_decay());  // the default's
   EXPECT_FALSE(ReadWrittenConfig(path + ".missing").ok());
+  // A field added after the file was written gets what runs had before it.
+  EXPECT_EQ(written->ppo().matmul_precision(), v1::PpoConfig::F32);
+}
+
+// A person's config cannot leave ppo.matmul_precision unspecified (only
+// files written before the field existed are filled in, as f32).
+TEST(ConfigTest, MatmulPrecisionIsNamedOrRefused) {
+  const auto bf16 = LoadRunConfig("", {"ppo.matmul_precision=bf16"});
+  ASSERT_TRUE(bf16.ok()) << bf16.status();
+  EXPECT_EQ(bf16->ppo().matmul_precision(), v1::PpoConfig::BF16);
+  EXPECT_EQ(LoadRunConfig("", {"ppo.matmul_precision=fp8"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  v1::RunConfig unset = *bf16;
+  unset.mutable_ppo()->set_matmul_precision(v1::PpoConfig::MATMUL_PRECISION_UNSPECIFIED);
+  EXPECT_EQ(ValidateRunConfig(unset).code(), absl::StatusCode::kInvalidArgument);
+  FillFieldsAddedLater(&unset);
+  EXPECT_EQ(unset.ppo().matmul_precision(), v1::PpoConfig::F32);
 }
 
 TEST(ConfigTest, PrintedConfigParsesBackToTheSameMessage) {

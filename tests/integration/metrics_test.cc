@@ -5,6 +5,7 @@
 // counters grow.
 #include <signal.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -127,6 +128,16 @@ TEST(MetricsTest, LivePagesPassPromtoolAndMatchTheDocsDashboardAndAlerts) {
       << learner_page;
   actor_page = HttpGet(actor_metrics, "/metrics").value_or("");
   EXPECT_GT(Value(actor_page, "crowdrl_actor_env_steps_total"), 0) << actor_page;
+  // Both processes multiply matrices somewhere (oneDNN or OpenBLAS) and count it.
+  for (const std::string* page : {&learner_page, &actor_page}) {
+    double products = 0;
+    for (const char* kernel : {"onednn_f32", "onednn_bf16", "openblas"}) {
+      products += std::max(0.0, Value(*page, absl::StrCat("crowdrl_matmul_products_total{kernel=\"",
+                                                          kernel, "\"}")));
+    }
+    EXPECT_GT(products, 0) << *page;
+    EXPECT_GE(Value(*page, "crowdrl_matmul_fallbacks_total"), 0) << *page;
+  }
 
   for (const std::string* page : {&learner_page, &actor_page}) {
     std::string out;

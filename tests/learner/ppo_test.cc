@@ -5,10 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "config/config.h"
 #include "gtest/gtest.h"
 #include "learner/local_trainer.h"
+#include "policy/matmul.h"
 #include "policy/policy.h"
 
 namespace crowdrl::learner {
@@ -165,6 +168,64 @@ TEST(PpoLearnerTest, TwoUpdateThreadsGiveTheSameUpdateAsOne) {
   // And the update moved the weights (the comparison is not vacuous).
   auto fresh = make(1);
   EXPECT_FALSE(torch::allclose(fresh->net()->parameters()[0], pa[0]));
+}
+
+// ppo.matmul_precision bf16 (policy/matmul.h): the same seed gives the same
+// update bit for bit, at 2 update threads too; it is close to the float32
+// update and not equal to it (the rounding happened).
+TEST(PpoLearnerTest, Bf16UpdatesAreReproducibleAndCloseToFloat32) {
+  if (!policy::OneDnnHasBf16() ||
+      policy::ActiveMatmulBackend() != policy::MatmulBackend::kOneDnn) {
+    GTEST_SKIP() << "no bf16 products here (" << policy::MatmulDescription() << ")";
+  }
+  auto config = LoadRunConfig("", {"ppo.num_envs=8", "ppo.num_steps=10", "ppo.epochs=2",
+                                   "ppo.minibatches=2", "ppo.lr=1e-3", "env.human_num=5",
+                                   "ppo.matmul_precision=bf16"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  auto trainer = LocalTrainer::Create(*config);
+  ASSERT_TRUE(trainer.ok()) << trainer.status();
+  const RolloutBatch batch = (*trainer)->Collect();
+  auto make = [&](v1::PpoConfig::MatmulPrecision precision, int threads) {
+    auto net = policy::MakeNetwork(*config);
+    EXPECT_TRUE(net.ok());
+    v1::PpoConfig ppo = config->ppo();
+    ppo.set_matmul_precision(precision);
+    return std::make_unique<PpoLearner>(*net, ppo, config->seed(), threads);
+  };
+  for (const int threads : {1, 2}) {
+    SCOPED_TRACE(absl::StrCat(threads, " update threads"));
+    auto first = make(v1::PpoConfig::BF16, threads);
+    auto second = make(v1::PpoConfig::BF16, threads);
+    auto f32 = make(v1::PpoConfig::F32, threads);
+    const int64_t bf16_before = policy::GetMatmulCounters().onednn_bf16;
+    const PpoStats a = first->Update(batch);
+    EXPECT_GT(policy::GetMatmulCounters().onednn_bf16, bf16_before);
+    const PpoStats b = second->Update(batch);
+    const PpoStats c = f32->Update(batch);
+    EXPECT_EQ(a.policy_loss, b.policy_loss);
+    EXPECT_EQ(a.value_loss, b.value_loss);
+    EXPECT_NEAR(a.value_loss, c.value_loss, 0.02 * std::max(1.0, std::abs(c.value_loss)));
+    EXPECT_NEAR(a.grad_norm, c.grad_norm, 0.05 * std::max(1.0, c.grad_norm));
+    const auto pa = first->net()->parameters();
+    const auto pb = second->net()->parameters();
+    const auto pc = f32->net()->parameters();
+    const auto p0 = make(v1::PpoConfig::F32, threads)->net()->parameters();
+    std::vector<torch::Tensor> da, dc;
+    for (size_t i = 0; i < pa.size(); ++i) {
+      EXPECT_TRUE(torch::equal(pa[i], pb[i])) << "parameter " << i;
+      da.push_back((pa[i] - p0[i]).flatten());
+      dc.push_back((pc[i] - p0[i]).flatten());
+    }
+    // The weights' change: Adam's steps are about lr each, so elements with
+    // tiny gradients may step differently; the update as a whole agrees.
+    const torch::Tensor bf16_step = torch::cat(da), f32_step = torch::cat(dc);
+    const double cosine =
+        (bf16_step * f32_step).sum().item<double>() /
+        (bf16_step.norm().item<double>() * f32_step.norm().item<double>());
+    EXPECT_GT(cosine, 0.95);
+    EXPECT_FALSE(torch::equal(bf16_step, f32_step));
+    RecordProperty(absl::StrCat("cosine_", threads), absl::StrCat(cosine));
+  }
 }
 
 // A batch that makes the loss non-finite (a value of 3e38 overflows the

@@ -8,11 +8,15 @@
 #include <vector>
 
 #include "gtest/gtest.h"
+#include "policy/matmul.h"
 
 namespace crowdrl::policy {
 namespace {
 
+// The guard serves the products that do not go to oneDNN (policy/matmul.h):
+// these tests send them to OpenBLAS.
 TEST(BlasGuardTest, LibTorchMatrixProductsGoThroughTheGuard) {
+  SetMatmulBackend(MatmulBackend::kOpenBlas);
   torch::manual_seed(1);
   const torch::Tensor a = torch::randn({64, 48});
   const torch::Tensor b = torch::randn({48, 32});
@@ -34,6 +38,7 @@ TEST(BlasGuardTest, LibTorchMatrixProductsGoThroughTheGuard) {
 // serial OpenBLAS gave a wrong product in about 1 of 100-4,000 calls here
 // (more on an idle machine).
 TEST(BlasGuardTest, ConcurrentProductsEqualTheSerialOne) {
+  SetMatmulBackend(MatmulBackend::kOpenBlas);
   torch::manual_seed(2);
   const torch::Tensor a = torch::rand({96, 96});
   const torch::Tensor b = torch::rand({96, 96});
