@@ -11,7 +11,7 @@ FROM debian:12 AS builder
 RUN apt-get update -qq \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
       build-essential cmake ninja-build ccache pkg-config \
-      libtorch-dev libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
+      libtorch-dev libdnnl-dev libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler \
       libeigen3-dev libabsl-dev prometheus-cpp-dev \
  && rm -rf /var/lib/apt/lists/*
 # .git is not copied (.dockerignore), so `crowdrl --version` takes the
@@ -32,7 +32,7 @@ FROM debian:12-slim AS runtime
 # pthread one breaks prometheus-cpp's threads (docs/development.md, "BLAS").
 RUN apt-get update -qq \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      libtorch1.13 libopenblas0-serial libgrpc++1.51 libprotobuf32 \
+      libtorch1.13 libdnnl2 libopenblas0-serial libgrpc++1.51 libprotobuf32 \
       libprometheus-cpp-pull1.0 libprometheus-cpp-core1.0 libabsl20220623 \
  && update-alternatives --set libblas.so.3-x86_64-linux-gnu \
       /usr/lib/x86_64-linux-gnu/openblas-serial/libblas.so.3 \

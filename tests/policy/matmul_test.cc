@@ -152,16 +152,20 @@ TEST(MatmulTest, Bf16RoundsBothInputsToNearestEvenAndAccumulatesInFloat) {
 
   // Halfway cases round to even: 1 + 2^-8 lies between 1 and 1 + 2^-7 (goes
   // down), 1 + 3 * 2^-8 between 1 + 2^-7 and 1 + 2^-6 (goes up); times an
-  // identity each output is the rounded input itself.
-  torch::Tensor halfway = torch::empty({64, 64});
-  halfway.slice(1, 0, 32).fill_(1.0f + std::ldexp(1.0f, -8));
-  halfway.slice(1, 32, 64).fill_(-(1.0f + 3 * std::ldexp(1.0f, -8)));
+  // identity each output is the rounded input itself. 67 columns of 67: the
+  // rounding runs 16 floats at a time, and the last 3 of each column one by
+  // one.
+  torch::Tensor halfway = torch::empty({67, 67});
+  halfway.slice(1, 0, 33).fill_(1.0f + std::ldexp(1.0f, -8));
+  halfway.slice(1, 33, 67).fill_(-(1.0f + 3 * std::ldexp(1.0f, -8)));
   const torch::Tensor rounded = On(MatmulBackend::kOneDnn, [&] {
     const ScopedBf16Products scope;
-    return torch::mm(halfway, torch::eye(64));
+    return torch::mm(halfway, torch::eye(67));
   });
   EXPECT_EQ(rounded[0][0].item<float>(), 1.0f);
   EXPECT_EQ(rounded[5][40].item<float>(), -(1.0f + std::ldexp(1.0f, -6)));
+  EXPECT_EQ(rounded[66][66].item<float>(), -(1.0f + std::ldexp(1.0f, -6)));
+  EXPECT_EQ(rounded[66][0].item<float>(), 1.0f);
   EXPECT_TRUE(torch::equal(rounded, halfway.to(torch::kBFloat16).to(torch::kFloat32)));
 }
 
