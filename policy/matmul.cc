@@ -3,6 +3,8 @@
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
 #include <immintrin.h>
+#include <pthread.h>
+#include <signal.h>
 
 #include <atomic>
 #include <cstdio>
@@ -118,6 +120,37 @@ MatmulBackend Backend() {
   return static_cast<MatmulBackend>(state);
 }
 
+// oneDNN 2.6's AVX-512 f32 GEMM kernel points the stack pointer into a heap
+// buffer while it runs (uxlfoundation/oneDNN#4845, fixed in oneDNN 3.11.2),
+// so a signal handler that runs on that thread meanwhile writes its frame
+// into the heap. crowdrl's processes handle SIGTERM and SIGINT (a clean
+// stop): a learner stopped mid-update died of heap corruption about one time
+// in three. Every oneDNN product therefore runs with the asynchronous signals
+// blocked on its thread; one that arrives meanwhile is delivered when the
+// product returns (the next instruction of the thread, on its own stack).
+// The synchronous ones (a fault in the product itself) stay unblocked.
+class AsyncSignalsBlocked {
+ public:
+  AsyncSignalsBlocked() { pthread_sigmask(SIG_BLOCK, &Blocked(), &previous_); }
+  ~AsyncSignalsBlocked() { pthread_sigmask(SIG_SETMASK, &previous_, nullptr); }
+  AsyncSignalsBlocked(const AsyncSignalsBlocked&) = delete;
+  AsyncSignalsBlocked& operator=(const AsyncSignalsBlocked&) = delete;
+
+ private:
+  static const sigset_t& Blocked() {
+    static const sigset_t set = [] {
+      sigset_t s;
+      sigfillset(&s);
+      for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGTRAP, SIGABRT, SIGSYS}) {
+        sigdelset(&s, sig);
+      }
+      return s;
+    }();
+    return set;
+  }
+  sigset_t previous_;
+};
+
 // float -> bfloat16, round to nearest even, NaN kept quiet, denormals to
 // zero (as VCVTNEPS2BF16 does, so both paths round alike).
 uint16_t ToBf16(float f) {
@@ -182,6 +215,7 @@ bool OneDnnBf16(char ta, char tb, int m, int n, int k, float alpha, const float*
   const int b_rows = tb == 'N' ? k : n, b_cols = tb == 'N' ? n : k;
   PackBf16(a, a_rows, a_cols, lda, a16);
   PackBf16(b, b_rows, b_cols, ldb, b16);
+  const AsyncSignalsBlocked blocked;
   const dnnl_status_t status =
       gemm(tb, ta, n, m, k, alpha, b16.data(), b_rows, a16.data(), a_rows, beta, c, ldc);
   if (status != dnnl_success) {
@@ -273,8 +307,11 @@ void sgemm_(char* ta, char* tb, int* m, int* n, int* k, float* alpha, const floa
       }
       p::fallbacks.fetch_add(1, std::memory_order_relaxed);
     }
-    const dnnl_status_t status =
-        dnnl_sgemm(opb, opa, *n, *m, *k, *alpha, b, *ldb, a, *lda, *beta, c, *ldc);
+    dnnl_status_t status;
+    {
+      const p::AsyncSignalsBlocked blocked;
+      status = dnnl_sgemm(opb, opa, *n, *m, *k, *alpha, b, *ldb, a, *lda, *beta, c, *ldc);
+    }
     if (status == dnnl_success) {
       p::onednn_f32.fetch_add(1, std::memory_order_relaxed);
       return;

@@ -2,13 +2,9 @@
 
 #include <torch/torch.h>
 
-#include <atomic>
-#include <chrono>
-#include <thread>
-#include <vector>
-
 #include "gtest/gtest.h"
 #include "policy/matmul.h"
+#include "tests/policy/concurrent_products.h"
 
 namespace crowdrl::policy {
 namespace {
@@ -43,21 +39,9 @@ TEST(BlasGuardTest, ConcurrentProductsEqualTheSerialOne) {
   const torch::Tensor a = torch::rand({96, 96});
   const torch::Tensor b = torch::rand({96, 96});
   const torch::Tensor reference = torch::mm(a, b);
-  constexpr int kIterations = 20000;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  std::atomic<int> wrong{0};
-  std::atomic<int> done{0};
-  auto work = [&] {
-    for (int i = 0; i < kIterations && std::chrono::steady_clock::now() < deadline; ++i) {
-      if (!torch::equal(torch::mm(a, b), reference)) wrong.fetch_add(1);
-      done.fetch_add(1);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int k = 0; k < 2; ++k) threads.emplace_back(work);
-  for (std::thread& t : threads) t.join();
-  EXPECT_EQ(wrong.load(), 0) << "of " << done.load() << " concurrent products";
-  EXPECT_GT(done.load(), 1000);
+  const ConcurrentProducts r = RunConcurrently([&] { return torch::mm(a, b); }, reference, 20000);
+  EXPECT_EQ(r.wrong, 0) << "of " << r.done << " concurrent products";
+  EXPECT_GT(r.done, 1000);
   // The overlapping calls ran in a second copy of the library rather than
   // waiting (a fallback that is correct, but serial).
   EXPECT_GE(LoadedBlasCopies(), 2);

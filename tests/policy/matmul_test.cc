@@ -8,6 +8,8 @@
 // AVX2 kernels), and with ONEDNN_MAX_CPU_ISA=AVX2 alone (auto falls back).
 #include "policy/matmul.h"
 
+#include <pthread.h>
+#include <signal.h>
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -26,6 +28,7 @@
 #include "gtest/gtest.h"
 #include "policy/networks.h"
 #include "policy/policy.h"
+#include "tests/policy/concurrent_products.h"
 
 namespace crowdrl::policy {
 namespace {
@@ -203,22 +206,67 @@ TEST(MatmulTest, ConcurrentOneDnnProductsEqualTheSerialOne) {
       const ScopedBf16Products scope(bf16);
       reference = torch::mm(a, b);
     }
-    constexpr int kIterations = 4000;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    std::atomic<int> wrong{0}, done{0};
-    auto work = [&] {
-      const ScopedBf16Products scope(bf16);
-      for (int i = 0; i < kIterations && std::chrono::steady_clock::now() < deadline; ++i) {
-        if (!torch::equal(torch::mm(a, b), reference)) wrong.fetch_add(1);
-        done.fetch_add(1);
-      }
-    };
-    std::vector<std::thread> threads;
-    for (int k = 0; k < 2; ++k) threads.emplace_back(work);
-    for (std::thread& t : threads) t.join();
-    EXPECT_EQ(wrong.load(), 0) << "of " << done.load();
-    EXPECT_GT(done.load(), 500);
+    const ConcurrentProducts r = RunConcurrently(
+        [&] {
+          const ScopedBf16Products scope(bf16);
+          return torch::mm(a, b);
+        },
+        reference, 4000);
+    EXPECT_EQ(r.wrong, 0) << "of " << r.done;
+    EXPECT_GT(r.done, 500);
   }
+}
+
+// A signal whose handler runs while oneDNN multiplies on that thread must not
+// touch the heap. oneDNN 2.6's AVX-512 f32 GEMM points the stack pointer into
+// a heap buffer while it runs (uxlfoundation/oneDNN#4845), so before
+// policy/matmul.cc blocked signals around its products a learner stopped
+// with SIGTERM mid-update died of "corrupted size vs. prev_size" about one
+// time in three. Here one thread multiplies while another signals it
+// thousands of times; the handler writes a frame's worth of stack.
+volatile sig_atomic_t handled = 0;
+void StackHungryHandler(int) {
+  volatile char frame[2048];
+  for (size_t i = 0; i < sizeof(frame); i += 64) frame[i] = static_cast<char>(i);
+  handled = handled + 1;
+}
+
+TEST(MatmulTest, SignalsDuringOneDnnProductsLeaveTheHeapIntact) {
+  SetMatmulBackend(MatmulBackend::kOneDnn);
+  struct sigaction action {}, previous{};
+  action.sa_handler = StackHungryHandler;
+  sigemptyset(&action.sa_mask);
+  ASSERT_EQ(sigaction(SIGUSR1, &action, &previous), 0);
+  torch::manual_seed(9);
+  const torch::Tensor a = torch::rand({256, 512});
+  const torch::Tensor b = torch::rand({512, 256});
+  const torch::Tensor reference = torch::mm(a, b);
+  std::atomic<bool> stop{false};
+  std::atomic<int> wrong{0}, products{0};
+  std::thread worker([&] {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    while (std::chrono::steady_clock::now() < deadline && products.load() < 20000) {
+      std::vector<torch::Tensor> held;  // heap traffic between the products
+      for (int i = 0; i < 4; ++i) held.push_back(torch::mm(a, b));
+      for (const torch::Tensor& c : held) {
+        if (!torch::equal(c, reference)) wrong.fetch_add(1);
+      }
+      products.fetch_add(4);
+    }
+    stop = true;
+  });
+  const pthread_t target = worker.native_handle();
+  int sent = 0;
+  while (!stop.load() && sent < 200000) {
+    pthread_kill(target, SIGUSR1);
+    ++sent;
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }
+  worker.join();
+  sigaction(SIGUSR1, &previous, nullptr);
+  EXPECT_EQ(wrong.load(), 0);
+  EXPECT_GT(products.load(), 100);
+  EXPECT_GT(handled, 100) << "the signals did arrive (after the products)";
 }
 
 v1::RunConfig Config(const std::string& kind) {
