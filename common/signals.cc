@@ -27,6 +27,9 @@ void OnStopSignal(int sig) {
 void InstallStopSignalHandlers() {
   struct sigaction action {};
   action.sa_handler = OnStopSignal;
+  // On the thread's alternate signal stack where it has one: oneDNN's GEMM
+  // points the stack pointer into the heap while it runs (policy/matmul.cc).
+  action.sa_flags = SA_ONSTACK;
   sigemptyset(&action.sa_mask);
   sigaction(SIGTERM, &action, nullptr);
   sigaction(SIGINT, &action, nullptr);

@@ -3,13 +3,13 @@
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
 #include <immintrin.h>
-#include <pthread.h>
 #include <signal.h>
 
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -123,33 +123,43 @@ MatmulBackend Backend() {
 // oneDNN 2.6's AVX-512 f32 GEMM kernel points the stack pointer into a heap
 // buffer while it runs (uxlfoundation/oneDNN#4845, fixed in oneDNN 3.11.2),
 // so a signal handler that runs on that thread meanwhile writes its frame
-// into the heap. crowdrl's processes handle SIGTERM and SIGINT (a clean
-// stop): a learner stopped mid-update died of heap corruption about one time
-// in three. Every oneDNN product therefore runs with the asynchronous signals
-// blocked on its thread; one that arrives meanwhile is delivered when the
-// product returns (the next instruction of the thread, on its own stack).
-// The synchronous ones (a fault in the product itself) stay unblocked.
-class AsyncSignalsBlocked {
+// into the heap: a learner stopped with SIGTERM mid-update died of heap
+// corruption about one time in three. Every thread that runs a oneDNN
+// product gets an alternate signal stack of its own (once, at its first
+// product), and crowdrl's handlers are installed with SA_ONSTACK
+// (common/signals.cc), so the kernel puts their frames there, whatever the
+// stack pointer holds. (Blocking signals around each product instead cost
+// two system calls per product, most of what `lite`'s small products gained
+// on these VMs.) A handler installed without SA_ONSTACK is not protected.
+class ThreadSignalStack {
  public:
-  AsyncSignalsBlocked() { pthread_sigmask(SIG_BLOCK, &Blocked(), &previous_); }
-  ~AsyncSignalsBlocked() { pthread_sigmask(SIG_SETMASK, &previous_, nullptr); }
-  AsyncSignalsBlocked(const AsyncSignalsBlocked&) = delete;
-  AsyncSignalsBlocked& operator=(const AsyncSignalsBlocked&) = delete;
+  ThreadSignalStack() {
+    stack_t current{};
+    if (sigaltstack(nullptr, &current) == 0 && (current.ss_flags & SS_DISABLE) == 0) {
+      return;  // the thread has one already
+    }
+    memory_ = std::make_unique<char[]>(kBytes);
+    stack_t stack{};
+    stack.ss_sp = memory_.get();
+    stack.ss_size = kBytes;
+    installed_ = sigaltstack(&stack, nullptr) == 0;
+  }
+  ~ThreadSignalStack() {
+    if (!installed_) return;
+    stack_t off{};
+    off.ss_flags = SS_DISABLE;
+    sigaltstack(&off, nullptr);  // before the memory goes
+  }
+  ThreadSignalStack(const ThreadSignalStack&) = delete;
+  ThreadSignalStack& operator=(const ThreadSignalStack&) = delete;
 
  private:
-  static const sigset_t& Blocked() {
-    static const sigset_t set = [] {
-      sigset_t s;
-      sigfillset(&s);
-      for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGTRAP, SIGABRT, SIGSYS}) {
-        sigdelset(&s, sig);
-      }
-      return s;
-    }();
-    return set;
-  }
-  sigset_t previous_;
+  static constexpr size_t kBytes = 64 * 1024;  // a signal frame with AVX-512 state is ~3 KiB
+  std::unique_ptr<char[]> memory_;
+  bool installed_ = false;
 };
+
+void EnsureSignalStack() { thread_local const ThreadSignalStack stack; }
 
 // float -> bfloat16, round to nearest even, NaN kept quiet, denormals to
 // zero (as VCVTNEPS2BF16 does, so both paths round alike).
@@ -215,7 +225,7 @@ bool OneDnnBf16(char ta, char tb, int m, int n, int k, float alpha, const float*
   const int b_rows = tb == 'N' ? k : n, b_cols = tb == 'N' ? n : k;
   PackBf16(a, a_rows, a_cols, lda, a16);
   PackBf16(b, b_rows, b_cols, ldb, b16);
-  const AsyncSignalsBlocked blocked;
+  EnsureSignalStack();
   const dnnl_status_t status =
       gemm(tb, ta, n, m, k, alpha, b16.data(), b_rows, a16.data(), a_rows, beta, c, ldc);
   if (status != dnnl_success) {
@@ -307,11 +317,9 @@ void sgemm_(char* ta, char* tb, int* m, int* n, int* k, float* alpha, const floa
       }
       p::fallbacks.fetch_add(1, std::memory_order_relaxed);
     }
-    dnnl_status_t status;
-    {
-      const p::AsyncSignalsBlocked blocked;
-      status = dnnl_sgemm(opb, opa, *n, *m, *k, *alpha, b, *ldb, a, *lda, *beta, c, *ldc);
-    }
+    p::EnsureSignalStack();
+    const dnnl_status_t status =
+        dnnl_sgemm(opb, opa, *n, *m, *k, *alpha, b, *ldb, a, *lda, *beta, c, *ldc);
     if (status == dnnl_success) {
       p::onednn_f32.fetch_add(1, std::memory_order_relaxed);
       return;

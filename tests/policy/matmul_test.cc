@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "common/signals.h"
 #include "config/config.h"
 #include "config/env_params.h"
 #include "env/crowd_env.h"
@@ -220,10 +221,11 @@ TEST(MatmulTest, ConcurrentOneDnnProductsEqualTheSerialOne) {
 // A signal whose handler runs while oneDNN multiplies on that thread must not
 // touch the heap. oneDNN 2.6's AVX-512 f32 GEMM points the stack pointer into
 // a heap buffer while it runs (uxlfoundation/oneDNN#4845), so before
-// policy/matmul.cc blocked signals around its products a learner stopped
-// with SIGTERM mid-update died of "corrupted size vs. prev_size" about one
-// time in three. Here one thread multiplies while another signals it
-// thousands of times; the handler writes a frame's worth of stack.
+// policy/matmul.cc gave each computing thread an alternate signal stack a
+// learner stopped with SIGTERM mid-update died of "corrupted size vs.
+// prev_size" about one time in three. Here one thread multiplies while
+// another signals it thousands of times; the handler, installed with
+// SA_ONSTACK as crowdrl's are, writes a frame's worth of stack.
 volatile sig_atomic_t handled = 0;
 void StackHungryHandler(int) {
   volatile char frame[2048];
@@ -235,6 +237,7 @@ TEST(MatmulTest, SignalsDuringOneDnnProductsLeaveTheHeapIntact) {
   SetMatmulBackend(MatmulBackend::kOneDnn);
   struct sigaction action {}, previous{};
   action.sa_handler = StackHungryHandler;
+  action.sa_flags = SA_ONSTACK;
   sigemptyset(&action.sa_mask);
   ASSERT_EQ(sigaction(SIGUSR1, &action, &previous), 0);
   torch::manual_seed(9);
@@ -266,7 +269,16 @@ TEST(MatmulTest, SignalsDuringOneDnnProductsLeaveTheHeapIntact) {
   sigaction(SIGUSR1, &previous, nullptr);
   EXPECT_EQ(wrong.load(), 0);
   EXPECT_GT(products.load(), 100);
-  EXPECT_GT(handled, 100) << "the signals did arrive (after the products)";
+  EXPECT_GT(handled, 100) << "the signals did arrive";
+}
+
+TEST(MatmulTest, CrowdrlsStopHandlersRunOnTheAlternateStack) {
+  InstallStopSignalHandlers();
+  for (const int sig : {SIGTERM, SIGINT, SIGHUP}) {
+    struct sigaction action {};
+    ASSERT_EQ(sigaction(sig, nullptr, &action), 0);
+    EXPECT_NE(action.sa_flags & SA_ONSTACK, 0) << "signal " << sig;
+  }
 }
 
 v1::RunConfig Config(const std::string& kind) {
