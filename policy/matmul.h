@@ -29,6 +29,12 @@
 // GRU's per-step [B, G] x [G, 3G] with a minibatch's few envs) stay float32:
 // rounding their weights would cost more than the product.
 //
+// oneDNN 2.6's AVX-512 GEMM points the stack pointer into a heap buffer while
+// it runs, so every thread that runs a oneDNN product gets an alternate
+// signal stack (once), and a signal handler in a crowdrl process must be
+// installed with SA_ONSTACK (common/signals.cc's are) or it may corrupt the
+// heap.
+//
 // Failure never crashes and never changes a result silently: a product
 // oneDNN refuses runs in OpenBLAS; a bf16 product oneDNN cannot run (no
 // bf16-capable ISA, the function missing) runs in float32. Each such product
