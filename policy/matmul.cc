@@ -111,9 +111,7 @@ MatmulBackend Backend() {
   int state = backend_state.load(std::memory_order_acquire);
   if (state < 0) {
     std::call_once(choose_once, [] {
-      int expected = -1;
-      backend_state.compare_exchange_strong(expected, static_cast<int>(ChooseBackend()),
-                                            std::memory_order_acq_rel);
+      backend_state.store(static_cast<int>(ChooseBackend()), std::memory_order_release);
     });
     state = backend_state.load(std::memory_order_acquire);
   }
@@ -182,24 +180,12 @@ __attribute__((target("avx512f,avx512bf16"))) void ToBf16Avx512(const float* src
   for (; i < n; ++i) dst[i] = ToBf16(src[i]);
 }
 
-bool CpuHasAvx512Bf16() {
-  static const bool has = __builtin_cpu_supports("avx512bf16");
-  return has;
-}
-
 // The `cols` columns of `rows` floats at src (column stride ld), packed as
-// bfloat16 into dst (column stride rows).
+// bfloat16 into dst (column stride rows). Only called where OneDnnHasBf16(),
+// i.e. on a CPU with AVX512_BF16.
 void PackBf16(const float* src, int64_t rows, int64_t cols, int64_t ld, std::vector<uint16_t>& dst) {
   dst.resize(static_cast<size_t>(rows * cols));
-  for (int64_t j = 0; j < cols; ++j) {
-    const float* s = src + j * ld;
-    uint16_t* d = dst.data() + j * rows;
-    if (CpuHasAvx512Bf16()) {
-      ToBf16Avx512(s, rows, d);
-    } else {
-      for (int64_t i = 0; i < rows; ++i) d[i] = ToBf16(s[i]);
-    }
-  }
+  for (int64_t j = 0; j < cols; ++j) ToBf16Avx512(src + j * ld, rows, dst.data() + j * rows);
 }
 
 char Op(char t) { return (t == 'N' || t == 'n') ? 'N' : 'T'; }  // 'C' is 'T' for reals
