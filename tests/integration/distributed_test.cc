@@ -164,9 +164,12 @@ TEST(DistributedTest, AsyncDropsStaleChunkAndRejectsMalformedOnes) {
 
 TEST(DistributedTest, KilledActorIsReplacedAndTrainingContinues) {
   const std::string dir = MakeTempDir("actor_kill");
+  // 100 updates: enough left after the kill for the replacement to start
+  // and train (with 30, oneDNN's faster updates let the surviving actor
+  // finish the run alone before the replacement registered).
   auto train = ChildProcess::Start(
       Args({"train", "--actors=2", "--skip_eval", "--run_dir=" + dir},
-           {"--set", "ppo.total_env_steps=14400"}),
+           {"--set", "ppo.total_env_steps=48000"}),
       dir + "/train.log");
   // Kill actor 0 once it has registered and training is under way.
   auto registered = [&] {
@@ -182,8 +185,8 @@ TEST(DistributedTest, KilledActorIsReplacedAndTrainingContinues) {
   EXPECT_TRUE(absl::StrContains(log, "actor 0 was killed by signal 9; starting a replacement"))
       << log;
   const auto summary = ReadJson(dir + "/summary.json");
-  EXPECT_EQ(Num(summary, "updates"), 30);
-  EXPECT_EQ(Num(summary, "env_steps"), 14400);
+  EXPECT_EQ(Num(summary, "updates"), 100);
+  EXPECT_EQ(Num(summary, "env_steps"), 48000);
   // The replacement (start 1 of actor 0) registered, trained and finished.
   ASSERT_TRUE(std::filesystem::exists(dir + "/actors/actor-0-1.json"));
   const auto replacement = ReadJson(dir + "/actors/actor-0-1.json");
