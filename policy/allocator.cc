@@ -13,7 +13,7 @@ void TuneAllocatorForTorch() {
   // glibc gives every thread that allocates an arena of its own and keeps
   // what each freed; the learner's gRPC, update and validation threads each
   // held theirs: HostileTest.ClientsThatNeverReadCannotGrowTheLearner's
-  // learner grew by 110-127 MB with an arena per thread, 56-60 MB with 2.
+  // learner grew by 110-127 MB with an arena per thread, 47-60 MB with 2.
   // An explicit MALLOC_ARENA_MAX is left as it is.
   if (std::getenv("MALLOC_ARENA_MAX") == nullptr) mallopt(M_ARENA_MAX, 2);
 }
