@@ -16,6 +16,7 @@ PACKAGES=(
   libbenchmark-dev
   prometheus  # promtool and the server, for the monitoring tests
   openssl     # scripts/make_certs.sh, for the TLS tests
+  zstd        # scripts/carry_run.sh (long runs across machines)
   clang libclang-rt-14-dev  # scripts/fuzz.sh (libFuzzer), the slow suite
 )
 

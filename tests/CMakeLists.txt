@@ -169,6 +169,13 @@ else()
   message(STATUS "clang++ not found: the ThreadSafety.* tests are not defined")
 endif()
 
+# An unfinished run carried to another directory and resumed there
+# (scripts/carry_run.sh; docs/development.md, "Long runs across machines").
+add_test(NAME CarryRun COMMAND ${PROJECT_SOURCE_DIR}/scripts/carry_run_test.sh
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(CarryRun PROPERTIES LABELS integration TIMEOUT 600
+                     ENVIRONMENT CROWDRL_BIN=$<TARGET_FILE:crowdrl>)
+
 # The 10-minute soak with 4 actors (RSS / descriptor growth): slow suite.
 add_test(NAME Soak COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak.sh 600 4)
 set_tests_properties(Soak PROPERTIES LABELS slow TIMEOUT 1500
