@@ -188,6 +188,7 @@ absl::Status RunReport(const CommandContext& context) {
   }
   options.html = format == "html";
   options.reference_csv = absl::GetFlag(FLAGS_reference);
+  options.check = absl::GetFlag(FLAGS_check);
   options.render_episodes = absl::GetFlag(FLAGS_render_episodes);
   if (options.render_episodes < 0 || options.render_episodes > 20) {
     return absl::InvalidArgumentError("--render_episodes must be in [0, 20]");
@@ -208,7 +209,8 @@ absl::Status RunReport(const CommandContext& context) {
   };
   CROWDRL_ASSIGN_OR_RETURN(const std::vector<std::string> written,
                            experiments::WriteReport(options));
-  std::fprintf(stderr, "crowdrl report: wrote %s\n", absl::StrJoin(written, ", ").c_str());
+  std::fprintf(stderr, "crowdrl report: %s %s\n", options.check ? "up to date:" : "wrote",
+               absl::StrJoin(written, ", ").c_str());
   return absl::OkStatus();
 }
 

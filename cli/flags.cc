@@ -120,6 +120,10 @@ ABSL_FLAG(std::string, reference, "",
           "report: a reference training curve CSV (env_steps, mean_return, entropy_per_dim, "
           "value_loss), e.g. ../shared/reference/crowdnav_training_curve_rand.csv, drawn "
           "beside the runs' curves.");
+ABSL_FLAG(bool, check, false,
+          "report: write nothing; exit 1 when --out (or a figure beside it) is not what the "
+          "report of --runs would be (the committed tables are generated from the committed "
+          "runs).");
 ABSL_FLAG(std::string, format, "md", "report: md (Markdown + SVG files) | html (one file).");
 ABSL_FLAG(int32_t, render_episodes, 1,
           "report: episodes to render per run (test cases 0, 1, ...); 0: none.");

@@ -72,8 +72,8 @@ const std::vector<Command>& Commands() {
        "Evaluate a scripted robot policy or a learned checkpoint on the test "
        "cases; prints the metrics table (SR, collision, timeout, NT, PL, ITR, "
        "SD).",
-       {"robot_policy", "checkpoint", "cases", "first_seed", "humans", "protocol", "threads",
-        "out", "config"},
+       {"robot_policy", "checkpoint", "cases", "first_seed", "humans", "protocol", "threads", "out",
+        "config"},
        RunEval},
       {{"export"},
        "Copy a checkpoint (file or run directory: its best) with its stored "
@@ -110,8 +110,10 @@ const std::vector<Command>& Commands() {
        RunGrid},
       {{"report"},
        "A Markdown or HTML report of run and grid directories: Table 1/2/3-shaped "
-       "tables beside the paper's numbers, training curves, rendered episodes.",
-       {"runs", "out", "format", "render_episodes", "reference"},
+       "tables beside the paper's numbers, adaptive-vs-fixed differences with 95 % intervals, "
+       "training curves, rendered episodes; into a page's <!-- crowdrl report: begin/end --> "
+       "section when --out has one; --check compares instead of writing.",
+       {"runs", "out", "format", "render_episodes", "reference", "check"},
        RunReport},
       {{"render", "episode"},
        "Draw one episode (robot, humans in and out of sensor range, predicted "

@@ -16,7 +16,6 @@
 #include "common/files.h"
 #include "common/proto_json.h"
 #include "common/status_macros.h"
-#include "common/utc_time.h"
 #include "config/config.h"
 #include "config/enum_spelling.h"
 #include "experiments/grid.h"
@@ -36,15 +35,45 @@ struct Run {
   RunInfo info;
   std::optional<EvalFile> eval;     // eval.json
   std::optional<EvalFile> density;  // density.json
+  std::optional<EvalFile> validation;         // validation500.json (500 validation cases)
+  std::optional<EvalFile> crowdnav_protocol;  // eval_crowdnav.json (--protocol=crowdnav)
   std::optional<Curves> curves;
   double train_wall_s = std::nan("");
   double env_steps = std::nan("");
 };
 
+// Runs of one method with one network and budget: the seeds of a table row.
 struct Group {
-  std::string method;
+  std::string method;        // MethodName, plus what tells it from a group of the same name
+  std::string paper_method;  // MethodName: the paper's row
   std::vector<Run> runs;
 };
+
+bool SameRow(const v1::RunConfig& a, const v1::RunConfig& b) {
+  return MethodName(a) == MethodName(b) && a.policy().kind() == b.policy().kind() &&
+         a.ppo().total_env_steps() == b.ppo().total_env_steps();
+}
+
+// Groups of one method name that differ in the network or budget get those
+// in their names ("Const vel + HH Attn, crowdnav network, 3 M steps").
+void NameGroups(std::vector<Group>* groups) {
+  for (Group& g : *groups) {
+    const v1::RunConfig& a = g.runs.front().info.config;
+    bool network = false, budget = false;
+    for (const Group& other : *groups) {
+      const v1::RunConfig& b = other.runs.front().info.config;
+      if (&other == &g || other.paper_method != g.paper_method) continue;
+      network |= a.policy().kind() != b.policy().kind();
+      budget |= a.ppo().total_env_steps() != b.ppo().total_env_steps();
+    }
+    g.method = g.paper_method;
+    if (network) absl::StrAppend(&g.method, ", ", EnumSpelling(a.policy().kind()), " network");
+    if (budget) {
+      absl::StrAppendFormat(&g.method, ", %g M steps",
+                            static_cast<double>(a.ppo().total_env_steps()) / 1e6);
+    }
+  }
+}
 
 const EvalRow* RowFor(const EvalFile& f, int humans) {
   for (const EvalRow& r : f.rows) {
@@ -67,6 +96,12 @@ absl::StatusOr<Run> ReadRun(const std::string& dir) {
   }
   if (fs::exists(dir + "/density.json")) {
     CROWDRL_ASSIGN_OR_RETURN(run.density, ReadEvalFile(dir + "/density.json"));
+  }
+  if (fs::exists(dir + "/validation500.json")) {
+    CROWDRL_ASSIGN_OR_RETURN(run.validation, ReadEvalFile(dir + "/validation500.json"));
+  }
+  if (fs::exists(dir + "/eval_crowdnav.json")) {
+    CROWDRL_ASSIGN_OR_RETURN(run.crowdnav_protocol, ReadEvalFile(dir + "/eval_crowdnav.json"));
   }
   if (fs::exists(dir + "/curves.csv")) {
     CROWDRL_ASSIGN_OR_RETURN(run.curves, ReadCurves(dir + "/curves.csv"));
@@ -100,6 +135,12 @@ std::string RunDetails(const Run& run) {
                          c.seed());
 }
 
+// The SR of `file` at `humans` with 3 decimals, "-" without one.
+std::string SrAt(const std::optional<EvalFile>& file, int humans) {
+  const EvalRow* row = file.has_value() ? RowFor(*file, humans) : nullptr;
+  return row == nullptr ? "-" : absl::StrFormat("%.3f", row->m[kSr]);
+}
+
 // The run directories, grouped by method in the order given, and the grid
 // directories.
 absl::Status ReadInputs(const ReportOptions& options, std::vector<Group>* groups_out,
@@ -120,29 +161,48 @@ absl::Status ReadInputs(const ReportOptions& options, std::vector<Group>* groups
       return absl::Status(run.status().code(),
                           absl::StrCat(dir, ": ", run.status().message()));
     }
-    auto it = std::find_if(groups.begin(), groups.end(),
-                           [&](const Group& g) { return g.method == run->info.method; });
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const Group& g) {
+      return SameRow(g.runs.front().info.config, run->info.config);
+    });
     if (it == groups.end()) {
-      groups.push_back(Group{run->info.method, {}});
+      groups.push_back(Group{run->info.method, run->info.method, {}});
       it = groups.end() - 1;
     }
     it->runs.push_back(std::move(*run));
   }
+  NameGroups(&groups);
   return absl::OkStatus();
 }
 
 void RunsSection(Writer& w, const std::vector<Group>& groups) {
   w.Heading(2, "Runs");
   Table runs;
-  runs.header = {"run", "method", "network, lr, seed", "humans", "env steps",
-                 "training wall time", "eval cases"};
+  runs.caption =
+      "Every number below comes from these directories' files: eval.json (the test cases), "
+      "density.json (10-30 humans), validation500.json (500 validation cases, seeds 425 + k, "
+      "where checkpoints and settings are chosen) and eval_crowdnav.json (CrowdNav++'s test "
+      "protocol: cases 0, 2, 4, ... twice each, the protocol of its published 0.88 and 0.92).";
+  runs.header = {"run",
+                 "method",
+                 "network, lr, seed",
+                 "products",
+                 "humans",
+                 "env steps",
+                 "training wall time",
+                 "eval cases",
+                 "test SR",
+                 "validation SR (500)",
+                 "SR, CrowdNav++ protocol"};
   for (const Group& g : groups) {
     for (const Run& r : g.runs) {
+      const int humans = r.info.config.env().human_num();
       runs.rows.push_back(
-          {r.info.dir, g.method, RunDetails(r), absl::StrCat(r.info.config.env().human_num()),
+          {w.Link(r.info.dir), g.method, RunDetails(r),
+           EnumSpelling(r.info.config.ppo().matmul_precision()), absl::StrCat(humans),
            std::isfinite(r.env_steps) ? absl::StrFormat("%.0f", r.env_steps) : "-",
            std::isfinite(r.train_wall_s) ? absl::StrFormat("%.0f s", r.train_wall_s) : "-",
-           r.eval.has_value() ? absl::StrCat(r.eval->cases) : "-"});
+           r.eval.has_value() ? absl::StrCat(r.eval->cases) : "-", SrAt(r.eval, humans),
+           SrAt(r.validation, humans), SrAt(r.crowdnav_protocol, humans)});
     }
   }
   w.Emit(runs);
@@ -159,23 +219,28 @@ void Table1Section(Writer& w, const std::vector<Group>& groups) {
   t1.header = {"method", "humans", "seeds"};
   for (Metric m : kOurs) t1.header.push_back(MetricLabel(m));
   for (Metric m : kPaperMetrics) t1.header.push_back(absl::StrCat("paper ", MetricLabel(m)));
+  t1.header.push_back("per seed: test SR / validation SR (500)");
   for (const Group& g : groups) {
     const int humans = g.runs.front().info.config.env().human_num();
     std::vector<double> values[kNumMetrics];
+    std::vector<std::string> per_seed;
     int n = 0;
     for (const Run& r : g.runs) {
       const EvalRow* row = r.eval.has_value() ? RowFor(*r.eval, humans) : nullptr;
       if (row == nullptr) continue;
       ++n;
       for (Metric m : kOurs) values[m].push_back(row->m[m]);
+      per_seed.push_back(absl::StrCat("s", r.info.config.seed(), ": ", SrAt(r.eval, humans), " / ",
+                                      SrAt(r.validation, humans)));
     }
     std::vector<std::string> row = {g.method, absl::StrCat(humans), absl::StrCat(n)};
     for (Metric m : kOurs) row.push_back(FormatSpread(m, SpreadOf(values[m])));
-    const PaperRow* paper = humans == 20 ? PaperTable1Row(g.method.c_str()) : nullptr;
+    const PaperRow* paper = humans == 20 ? PaperTable1Row(g.paper_method.c_str()) : nullptr;
     for (Metric m : kPaperMetrics) {
       row.push_back(paper == nullptr ? "-"
                                      : PaperValue(PaperMetric(*paper, m), m));
     }
+    row.push_back(absl::StrJoin(per_seed, ", "));
     t1.rows.push_back(std::move(row));
   }
   w.Heading(2, "Table 1: methods");
@@ -241,6 +306,88 @@ void Table2Section(Writer& w, const std::vector<Group>& groups) {
         "models, the nearest of which is shown.";
     w.Emit(t2);
   }
+}
+
+// The metric of run r at `humans`: eval.json at the training crowd, else
+// density.json; NaN when neither has it.
+double MetricAt(const Run& r, int humans, Metric m) {
+  const EvalRow* row = nullptr;
+  if (r.eval.has_value() && humans == r.info.config.env().human_num())
+    row = RowFor(*r.eval, humans);
+  if (row == nullptr && r.density.has_value()) row = RowFor(*r.density, humans);
+  return row == nullptr ? std::nan("") : row->m[m];
+}
+
+// The group that differs from `g` only in the reward (kind `reward`), or null.
+const Group* Counterpart(const std::vector<Group>& groups, const Group& g,
+                         v1::RewardConfig::Kind reward) {
+  const v1::RunConfig& a = g.runs.front().info.config;
+  for (const Group& other : groups) {
+    const v1::RunConfig& b = other.runs.front().info.config;
+    if (b.reward().kind() == reward && b.policy().kind() == a.policy().kind() &&
+        b.env().predictor() == a.env().predictor() && b.env().human_num() == a.env().human_num() &&
+        b.ppo().total_env_steps() == a.ppo().total_env_steps()) {
+      return &other;
+    }
+  }
+  return nullptr;
+}
+
+std::string FormatDifference(Metric m, const Difference& d) {
+  if (!std::isfinite(d.mean)) return "-";
+  const double scale = MetricDisplay(m, 1.0);
+  std::string out = absl::StrFormat("%+.1f", scale * d.mean);
+  if (std::isfinite(d.lo))
+    absl::StrAppendFormat(&out, " [%+.1f, %+.1f]", scale * d.lo, scale * d.hi);
+  return out;
+}
+
+// The paper's claim, read off the SR interval: its adaptive reward succeeds
+// more often than the fixed one and than TGRF.
+std::string Verdict(const Difference& sr) {
+  if (sr.n_a < 2 || sr.n_b < 2) return "not settled: fewer than 2 seeds a side";
+  if (sr.lo > 0.0) return "reproduced (the interval is above 0)";
+  if (sr.hi < 0.0) return "reversed (the interval is below 0)";
+  return "not reproduced (the interval holds 0)";
+}
+
+// Adaptive minus fixed (and minus TGRF) at 20 and 30 humans: the paper's
+// claims as differences over seeds with 95 % intervals.
+void ClaimsSection(Writer& w, const std::vector<Group>& groups) {
+  Table t;
+  t.caption =
+      "The paper's claim is that its adaptive reward (With Ours) beats the fixed `crowdnav` "
+      "reward and TGRF. Each row is a difference of means over seeds, adaptive minus the other "
+      "(SR, collision and ITR in percentage points), with its 95 % confidence interval by "
+      "Welch's t over the seeds (no interval with fewer than 2 seeds a side). The verdict "
+      "reads the SR interval.";
+  t.header = {"comparison",      "humans",    "seeds",  "ΔSR (pp)",
+              "Δcollision (pp)", "ΔITR (pp)", "verdict"};
+  for (const Group& g : groups) {
+    if (g.runs.front().info.config.reward().kind() != v1::RewardConfig::ADAPTIVE) continue;
+    for (v1::RewardConfig::Kind other : {v1::RewardConfig::CROWDNAV, v1::RewardConfig::TGRF}) {
+      const Group* base = Counterpart(groups, g, other);
+      if (base == nullptr) continue;
+      for (int humans : {20, 30}) {
+        Difference d[kNumMetrics];
+        for (Metric m : {kSr, kCollision, kItr}) {
+          std::vector<double> a, b;
+          for (const Run& r : g.runs) a.push_back(MetricAt(r, humans, m));
+          for (const Run& r : base->runs) b.push_back(MetricAt(r, humans, m));
+          d[m] = WelchDifference(a, b);
+        }
+        if (d[kSr].n_a == 0 || d[kSr].n_b == 0) continue;
+        t.rows.push_back({absl::StrCat(g.method, " − ", base->method), absl::StrCat(humans),
+                          absl::StrCat(d[kSr].n_a, " vs ", d[kSr].n_b),
+                          FormatDifference(kSr, d[kSr]),
+                          FormatDifference(kCollision, d[kCollision]),
+                          FormatDifference(kItr, d[kItr]), Verdict(d[kSr])});
+      }
+    }
+  }
+  if (t.rows.empty()) return;
+  w.Heading(2, "The claim: adaptive against fixed and TGRF");
+  w.Emit(t);
 }
 
 // The reference curve (--reference), its entropy summed over the 2 action
@@ -373,22 +520,26 @@ absl::StatusOr<std::vector<std::string>> WriteReport(const ReportOptions& option
   CROWDRL_RETURN_IF_ERROR(ReadInputs(options, &groups, &grids));
   CROWDRL_ASSIGN_OR_RETURN(const std::optional<Curves> reference, ReadReference(options));
   Writer w(options);
-  const std::string stamp = UtcNow("%Y-%m-%d %H:%M UTC");
-  w.Heading(1, "crowdrl report");
-  w.Paragraph(absl::StrCat("Generated ", stamp, " by `crowdrl report` from ",
-                           absl::StrJoin(options.dirs, ", "),
-                           ". Rates and ITR in %, NT in s, PL and SD in m; ± is the sample "
-                           "standard deviation over seeds. The paper's numbers are one seed "
-                           "each, after 20,820 PPO iterations (about 10 M env steps)."));
+  // No date: the same runs give the same bytes (a test compares them).
+  if (!w.embedded()) w.Heading(1, "crowdrl report");
+  w.Paragraph(absl::StrCat("Generated by `crowdrl report` from ", options.dirs.size(),
+                           " directories (listed under Runs). Rates and ITR in %, NT in s, PL "
+                           "and SD in m (NT and PL over successful episodes, the paper's "
+                           "definition); ± is the sample standard deviation over seeds. The "
+                           "paper's numbers are one seed each, after 20,820 PPO iterations "
+                           "(about 10 M env steps), with its full-size network."));
   if (!groups.empty()) {
-    RunsSection(w, groups);
     Table1Section(w, groups);
     Table2Section(w, groups);
+    ClaimsSection(w, groups);
   }
   for (const std::string& dir : grids) {
     CROWDRL_RETURN_IF_ERROR(GridSection(w, dir, reference, options.reference_name));
   }
-  if (!groups.empty()) CROWDRL_RETURN_IF_ERROR(CurvesSection(w, groups, reference, options));
+  if (!groups.empty()) {
+    CROWDRL_RETURN_IF_ERROR(CurvesSection(w, groups, reference, options));
+    RunsSection(w, groups);
+  }
   if (!groups.empty() && options.render_episode && options.render_episodes > 0) {
     CROWDRL_RETURN_IF_ERROR(EpisodesSection(w, groups, options));
   }

@@ -36,8 +36,16 @@ struct ReportOptions {
   // optionally density.json from `crowdrl eval --humans=...`) and grid
   // directories (crowdrl grid: grid.txt, grid.csv, heatmaps).
   std::vector<std::string> dirs;
-  std::string out_path;  // report.md or report.html
+  // report.md or report.html. A Markdown file that already holds the lines
+  // "<!-- crowdrl report: begin -->" and "<!-- crowdrl report: end -->" keeps
+  // everything outside them: the report (without its title) replaces what is
+  // between (a generated section of a hand-written page).
+  std::string out_path;
   bool html = false;
+  // Write nothing; fail (FAILED_PRECONDITION) when out_path or a figure
+  // differs from what the report would be (a test that the committed tables
+  // are generated from the committed runs).
+  bool check = false;
   int render_episodes = 1;  // per method
   // A reference training curve drawn beside the runs' (CSV with env_steps,
   // mean_return, entropy_per_dim, value_loss: ../shared/reference/'s

@@ -78,6 +78,24 @@ Writer::Writer(const ReportOptions& o) : o_(o) {
   const fs::path out(o.out_path);
   files_dir_ = (out.parent_path() / (out.stem().string() + "_files")).string();
   files_rel_ = out.stem().string() + "_files";
+  if (o.html || !fs::exists(out)) return;
+  absl::StatusOr<std::string> page = ReadFileToString(o.out_path);
+  if (!page.ok()) return;
+  const size_t begin = page->find(kReportBegin);
+  const size_t end = begin == std::string::npos ? begin : page->find(kReportEnd, begin);
+  if (end == std::string::npos) return;
+  before_ = page->substr(0, begin + std::string(kReportBegin).size()) + "\n\n";
+  after_ = page->substr(end);
+}
+
+std::string Writer::Link(const std::string& path) const {
+  if (o_.html) return path;
+  const fs::path doc_dir = fs::absolute(fs::path(o_.out_path)).parent_path();
+  const std::string rel = fs::absolute(fs::path(path))
+                              .lexically_normal()
+                              .lexically_relative(doc_dir.lexically_normal())
+                              .string();
+  return absl::StrCat("[", path, "](", rel.empty() ? path : rel, ")");
 }
 
 void Writer::Heading(int level, const std::string& text) {
@@ -124,10 +142,7 @@ absl::Status Writer::Figure(const std::string& name, const std::string& svg,
                     "</figcaption></figure>\n");
     return absl::OkStatus();
   }
-  CROWDRL_RETURN_IF_ERROR(MakeDirectories(files_dir_));
-  const std::string path = files_dir_ + "/" + name + ".svg";
-  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(path, svg));
-  written_.push_back(path);
+  figures_.emplace_back(files_dir_ + "/" + name + ".svg", svg);
   absl::StrAppend(&doc_, "![", alt, "](", files_rel_, "/", name, ".svg)\n\n");
   return absl::OkStatus();
 }
@@ -142,10 +157,31 @@ absl::StatusOr<std::vector<std::string>> Writer::Finish() {
         "padding:3px 8px;text-align:right}th{background:#f2f2f2}figure{margin:1em 0}"
         "</style></head><body>\n",
         doc_, "</body></html>\n");
+  } else if (embedded()) {
+    text = absl::StrCat(before_, doc_, after_);
   }
-  CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(o_.out_path, text));
-  written_.insert(written_.begin(), o_.out_path);
-  return written_;
+  std::vector<std::pair<std::string, std::string>> files = {{o_.out_path, text}};
+  files.insert(files.end(), figures_.begin(), figures_.end());
+  std::vector<std::string> paths;
+  if (o_.check) {
+    std::vector<std::string> stale;
+    for (const auto& [path, content] : files) {
+      absl::StatusOr<std::string> now = ReadFileToString(path);
+      if (!now.ok() || *now != content) stale.push_back(path);
+    }
+    if (!stale.empty()) {
+      return absl::FailedPreconditionError(absl::StrCat(
+          "not what `crowdrl report` makes of these runs now: ", absl::StrJoin(stale, ", "),
+          " (run the same command without --check to regenerate)"));
+    }
+  } else {
+    if (!figures_.empty()) CROWDRL_RETURN_IF_ERROR(MakeDirectories(files_dir_));
+    for (const auto& [path, content] : files) {
+      CROWDRL_RETURN_IF_ERROR(WriteFileAtomically(path, content));
+    }
+  }
+  for (const auto& f : files) paths.push_back(f.first);
+  return paths;
 }
 
 }  // namespace crowdrl::experiments

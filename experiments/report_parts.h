@@ -44,22 +44,36 @@ void Thin(Series* s, size_t max_points);
 std::string SafeName(const std::string& s);
 
 // The report document: headings, paragraphs, tables and figures in order.
+// Markdown into a file that holds kReportBegin and kReportEnd lines replaces
+// only what stands between them (embedded(): a generated section of a
+// hand-written page). With options.check nothing is written: Finish compares
+// what it would write with the files there.
+inline constexpr char kReportBegin[] = "<!-- crowdrl report: begin -->";
+inline constexpr char kReportEnd[] = "<!-- crowdrl report: end -->";
 class Writer {
  public:
   explicit Writer(const ReportOptions& o);
+  bool embedded() const { return !before_.empty(); }
   void Heading(int level, const std::string& text);
   void Paragraph(const std::string& text);
   void Emit(const Table& t);
+  // A link to `path` (a file or directory, relative to the working
+  // directory) as the document's reader follows it: Markdown links are
+  // relative to the document; HTML shows the path.
+  std::string Link(const std::string& path) const;
   // Embeds (HTML) or writes and links (Markdown) one SVG picture.
   absl::Status Figure(const std::string& name, const std::string& svg, const std::string& alt);
-  // Writes the document; returns every path written, the document first.
+  // Writes the document and its figures; returns every path written, the
+  // document first. With options.check: FAILED_PRECONDITION naming each file
+  // whose content differs (or is missing), nothing written.
   absl::StatusOr<std::vector<std::string>> Finish();
 
  private:
   const ReportOptions& o_;
   std::string files_dir_, files_rel_;
   std::string doc_;
-  std::vector<std::string> written_;
+  std::string before_, after_;  // the page around the markers (embedded)
+  std::vector<std::pair<std::string, std::string>> figures_;  // path, content
 };
 
 // The reference curve's (--reference) `column` as a plot series named

@@ -1,15 +1,17 @@
 #include "experiments/results.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <iterator>
 #include <numeric>
 
 #include "absl/status/status.h"
-#include "absl/strings/str_cat.h"
-#include "absl/strings/str_format.h"
 #include "absl/strings/ascii.h"
 #include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
 #include "common/files.h"
 #include "common/proto_json.h"
@@ -138,6 +140,52 @@ Spread SpreadOf(const std::vector<double>& values) {
     s.stddev = std::sqrt(ss / (s.n - 1));
   }
   return s;
+}
+
+double StudentT975(int df) {
+  // Tabulated to 3 decimals (df 1-30), then at 40, 60, 120 and 1000.
+  static constexpr double kSmall[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306,
+                                      2.262,  2.228, 2.201, 2.179, 2.160, 2.145, 2.131, 2.120,
+                                      2.110,  2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+                                      2.060,  2.056, 2.052, 2.048, 2.045, 2.042};
+  if (df < 1) return std::nan("");
+  if (df <= 30) return kSmall[df - 1];
+  struct Knot {
+    int df;
+    double t;
+  };
+  static constexpr Knot kLarge[] = {
+      {30, 2.042}, {40, 2.021}, {60, 2.000}, {120, 1.980}, {1000, 1.960}};
+  if (df >= 1000) return 1.960;
+  for (size_t i = 1; i < std::size(kLarge); ++i) {
+    if (df <= kLarge[i].df) {
+      // Interpolated in 1/df, in which t is close to linear.
+      const double x0 = 1.0 / kLarge[i - 1].df, x1 = 1.0 / kLarge[i].df, x = 1.0 / df;
+      return kLarge[i - 1].t + (kLarge[i].t - kLarge[i - 1].t) * (x - x0) / (x1 - x0);
+    }
+  }
+  return 1.960;
+}
+
+Difference WelchDifference(const std::vector<double>& a, const std::vector<double>& b) {
+  const Spread sa = SpreadOf(a), sb = SpreadOf(b);
+  Difference d;
+  d.n_a = sa.n;
+  d.n_b = sb.n;
+  if (sa.n == 0 || sb.n == 0) return d;
+  d.mean = sa.mean - sb.mean;
+  if (sa.n < 2 || sb.n < 2) return d;
+  const double va = sa.stddev * sa.stddev / sa.n, vb = sb.stddev * sb.stddev / sb.n;
+  const double se = std::sqrt(va + vb);
+  if (se == 0.0) {
+    d.lo = d.hi = d.mean;
+    return d;
+  }
+  const double df = (va + vb) * (va + vb) / (va * va / (sa.n - 1) + vb * vb / (sb.n - 1));
+  const double t = StudentT975(std::max(1, static_cast<int>(std::floor(df))));
+  d.lo = d.mean - t * se;
+  d.hi = d.mean + t * se;
+  return d;
 }
 
 std::string FormatSpread(Metric m, const Spread& s) {

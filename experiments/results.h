@@ -55,6 +55,20 @@ struct Spread {
 };
 Spread SpreadOf(const std::vector<double>& values);
 
+// A difference of means between two sets of seeds (a - b) with its 95 %
+// confidence interval by Welch's t (unequal variances; the degrees of
+// freedom rounded down, which widens the interval). NaN values are left out;
+// lo/hi are NaN unless both sides have at least 2 values.
+struct Difference {
+  int n_a = 0, n_b = 0;
+  double mean = std::nan("");
+  double lo = std::nan(""), hi = std::nan("");
+};
+Difference WelchDifference(const std::vector<double>& a, const std::vector<double>& b);
+// The two-sided 95 % quantile of Student's t with `df` degrees of freedom
+// (df >= 1; 1.96 from 1000 on).
+double StudentT975(int df);
+
 // "84.0 ± 3.1" (display units, one decimal for %, two otherwise), "84.0" for
 // one value, "-" for none.
 std::string FormatSpread(Metric m, const Spread& s);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates every number and figure of docs/results.md (reduced budgets; about
+# Regenerates every number and figure of docs/results-history.md (reduced budgets; about
 # 2.5 hours on 2 cores). Usage: scripts/reproduce_results.sh [OUT_DIR]
 # (default runs/results). Needs a built crowdrl (scripts/setup.sh builds it).
 # Each step is skipped when its output exists, so an interrupted run continues.

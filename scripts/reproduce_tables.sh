@@ -45,6 +45,8 @@ for row in $ROWS; do
       "$CROWDRL" eval --checkpoint="$run" --humans=10,15,20,25,30 --cases=500 --out="$run/density.json"
     [ -f "$run/validation500.json" ] ||
       "$CROWDRL" eval --checkpoint="$run" --first_seed=425 --cases=500 --out="$run/validation500.json"
+    [ -f "$run/eval_crowdnav.json" ] ||
+      "$CROWDRL" eval --checkpoint="$run" --protocol=crowdnav --out="$run/eval_crowdnav.json"
   done
 done
 reference=()

@@ -3,7 +3,8 @@
 # checkpoint (weights only, checkpoints/best.pt + best.json), the run's
 # config, its validation.csv when it validated during training, its curves thinned to every 20th update, and its evaluation on the
 # 500 test cases at the run's crowd size (eval.json) and across crowd sizes
-# (density.json). `crowdrl eval --checkpoint=models/<row>` and
+# (density.json), on the 500 validation cases (validation500.json) and with
+# CrowdNav++'s test protocol (eval_crowdnav.json). `crowdrl eval --checkpoint=models/<row>` and
 # `crowdrl render episode --checkpoint=models/<row>` then work on a fresh clone.
 # Usage: scripts/ship_model.sh RUN_DIR models/<row> [--set path=value ...]
 # The --set assignments change the shipped copy's config (crowdrl export), for
@@ -43,4 +44,7 @@ echo "ship_model: evaluating $DEST on the 500 test cases"
 "$CROWDRL" eval --checkpoint="$DEST" --cases=500 --out="$DEST/eval.json"
 echo "ship_model: density sweep (10-30 humans, 500 cases each)"
 "$CROWDRL" eval --checkpoint="$DEST" --humans=10,15,20,25,30 --cases=500 --out="$DEST/density.json"
+echo "ship_model: the 500 validation cases and CrowdNav++'s test protocol"
+"$CROWDRL" eval --checkpoint="$DEST" --first_seed=425 --cases=500 --out="$DEST/validation500.json"
+"$CROWDRL" eval --checkpoint="$DEST" --protocol=crowdnav --out="$DEST/eval_crowdnav.json"
 du -sh "$DEST"

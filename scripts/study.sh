@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The training-settings study of docs/results.md ("Choosing the training
+# The training-settings study of docs/results-history.md ("Choosing the training
 # settings"), run with `crowdrl grid` as a user would: the `lite` policy at
 # 20 humans with the const_vel predictor, one seed per cell, STUDY_STEPS env
 # steps per cell (default 2,000,000), each cell's best checkpoint evaluated
@@ -67,7 +67,7 @@ archive() {
 for reward in $REWARDS; do
   # The adaptive reward as in every later run: σ 8, λ 0.1 (the paper's
   # With Ours row) with CrowdNav++'s r_pred (Eq. 5 as printed learns to
-  # collide; docs/results.md).
+  # collide; docs/results-history.md).
   case "$reward" in
     crowdnav) row=(--config=configs/paper/constvel_hhattn_crowdnav.textproto) ;;
     adaptive) row=(--config=configs/paper/constvel_hhattn_ours.textproto

@@ -176,6 +176,13 @@ add_test(NAME CarryRun COMMAND ${PROJECT_SOURCE_DIR}/scripts/carry_run_test.sh
 set_tests_properties(CarryRun PROPERTIES LABELS integration TIMEOUT 600
                      ENVIRONMENT CROWDRL_BIN=$<TARGET_FILE:crowdrl>)
 
+# docs/results.md's tables are what `crowdrl report` makes of the committed
+# result files (scripts/tables.sh --check); skipped (77) without ../shared.
+add_test(NAME ResultsTables COMMAND ${PROJECT_SOURCE_DIR}/scripts/tables.sh --check
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(ResultsTables PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
+                     ENVIRONMENT CROWDRL_BIN=$<TARGET_FILE:crowdrl>)
+
 # The 10-minute soak with 4 actors (RSS / descriptor growth): slow suite.
 add_test(NAME Soak COMMAND ${PROJECT_SOURCE_DIR}/scripts/soak.sh 600 4)
 set_tests_properties(Soak PROPERTIES LABELS slow TIMEOUT 1500

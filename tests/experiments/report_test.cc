@@ -2,11 +2,13 @@
 // paper's numbers, curves and episodes as SVG, Markdown and HTML.
 #include "experiments/report.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include "absl/strings/str_cat.h"
 #include "config/config.h"
 #include "experiments/grid.h"
+#include "experiments/results.h"
 #include "gtest/gtest.h"
 #include "tests/experiments/fixtures.h"
 #include "tests/experiments/xml_check.h"
@@ -19,6 +21,9 @@ using ::crowdrl::testing::FixtureEvalJson;
 using ::crowdrl::testing::FixtureEvalRow;
 using ::crowdrl::testing::ReadFileOrDie;
 using ::crowdrl::testing::WriteOrDie;
+
+constexpr char kBegin[] = "<!-- crowdrl report: begin -->";
+constexpr char kEnd[] = "<!-- crowdrl report: end -->";
 
 // A finished `crowdrl train` run directory.
 std::string FixtureRun(const std::string& root, const std::string& name,
@@ -215,6 +220,127 @@ TEST_F(ReportTest, RunWhosePredictorFileMovedIsStillReported) {
   ASSERT_TRUE(written.ok()) << written.status();
   EXPECT_NE(ReadFileOrDie(root_ + "/gst.md").find("| GST + HH Attn | 20 | 1 | 50.0 |"),
             std::string::npos);
+}
+
+// The committed tables are a section of a hand-written page: the report
+// replaces what stands between the markers, keeps the rest, and --check
+// says whether the page is what the runs give, writing nothing.
+TEST_F(ReportTest, SectionBetweenMarkersIsReplacedAndChecked) {
+  const std::string page = root_ + "/results.md";
+  WriteOrDie(page, absl::StrCat("# My results\n\nHand-written.\n\n", kBegin, "\nold\n", kEnd,
+                                "\n\n## Notes\n\nKept.\n"));
+  ReportOptions o = Options(page);
+  o.dirs = {base_, base2_, ours_};
+  o.check = true;
+  const auto stale = WriteReport(o);
+  ASSERT_FALSE(stale.ok());
+  EXPECT_EQ(stale.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_NE(stale.status().message().find(page), std::string::npos) << stale.status();
+  EXPECT_NE(ReadFileOrDie(page).find("\nold\n"), std::string::npos);  // nothing written
+  EXPECT_FALSE(std::filesystem::exists(root_ + "/results_files"));
+
+  o.check = false;
+  ASSERT_TRUE(WriteReport(o).ok());
+  const std::string md = ReadFileOrDie(page);
+  EXPECT_EQ(md.rfind("# My results\n\nHand-written.\n\n", 0), 0u) << md;
+  EXPECT_NE(md.find("\n## Notes\n\nKept.\n"), std::string::npos) << md;
+  EXPECT_EQ(md.find("\nold\n"), std::string::npos);
+  EXPECT_EQ(md.find("# crowdrl report"), std::string::npos);  // no title inside a page
+  EXPECT_NE(md.find("## Table 1: methods"), std::string::npos);
+  // Run directories are linked relative to the page.
+  EXPECT_NE(md.find("[" + base_ + "](base_s1)"), std::string::npos) << md;
+
+  o.check = true;
+  EXPECT_TRUE(WriteReport(o).ok());  // the same runs give the same bytes
+  WriteOrDie(root_ + "/results_files/curves.svg", "<svg/>");
+  const auto figure = WriteReport(o);
+  ASSERT_FALSE(figure.ok());
+  EXPECT_NE(figure.status().message().find("curves.svg"), std::string::npos) << figure.status();
+}
+
+// Adaptive minus fixed at 20 and 30 humans over seeds, with Welch's 95 %
+// interval: SR 0.70 and 0.80 (adaptive) against 0.40 and 0.60 (fixed).
+TEST_F(ReportTest, ClaimIsADifferenceOverSeedsWithAnInterval) {
+  ReportOptions o = Options(root_ + "/claims.md");
+  const std::string ours2 =
+      FixtureRun(root_, "ours_s2", {"reward.kind=adaptive", "seed=2"}, 0.80, true);
+  WriteOrDie(base2_ + "/density.json",
+             FixtureEvalJson({FixtureEvalRow{20, 0.60}, FixtureEvalRow{30, 0.50}}, 500));
+  o.dirs = {base_, base2_, ours_, ours2};
+  ASSERT_TRUE(WriteReport(o).ok());
+  const std::string md = ReadFileOrDie(root_ + "/claims.md");
+  // Means 0.75 and 0.50; sd 0.0707 and 0.1414; se 0.1118; Welch df 1.47 -> 1;
+  // t 12.706: 25 +- 142.1 pp.
+  EXPECT_NE(md.find("| Const vel + HH Attn With Ours − Const vel + HH Attn | 20 | 2 vs 2 | "
+                    "+25.0 [-117.1, +167.1] |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("not reproduced (the interval holds 0)"), std::string::npos);
+  // At 30 humans: density.json's rows (0.70 - 0.10, 0.80 - 0.10 against 0.30, 0.50).
+  EXPECT_NE(md.find("| Const vel + HH Attn With Ours − Const vel + HH Attn | 30 | 2 vs 2 | "
+                    "+25.0 [-117.1, +167.1] | -25.0 "),
+            std::string::npos)
+      << md;
+  // One seed a side: a difference, no interval.
+  o.dirs = {base_, ours_};
+  ASSERT_TRUE(WriteReport(o).ok());
+  const std::string one = ReadFileOrDie(root_ + "/claims.md");
+  EXPECT_NE(one.find("| 20 | 1 vs 1 | +30.0 | "), std::string::npos) << one;
+  EXPECT_NE(one.find("not settled: fewer than 2 seeds a side"), std::string::npos);
+}
+
+// Runs of one method with another network or budget are another row.
+TEST_F(ReportTest, NetworkAndBudgetSeparateRows) {
+  ReportOptions o = Options(root_ + "/rows.md");
+  const std::string full = FixtureRun(
+      root_, "full_s1", {"reward.kind=crowdnav", "policy.kind=crowdnav", "seed=1"}, 0.9, false);
+  const std::string shorter = FixtureRun(
+      root_, "short_s1", {"reward.kind=crowdnav", "ppo.total_env_steps=3000000"}, 0.2, false);
+  o.dirs = {base_, base2_, full, shorter};
+  ASSERT_TRUE(WriteReport(o).ok());
+  const std::string md = ReadFileOrDie(root_ + "/rows.md");
+  // Each name says what sets it apart from the method's other rows (the
+  // embedded default's budget is 0.4 M steps).
+  EXPECT_NE(md.find("| Const vel + HH Attn, lite network, 0.4 M steps | 20 | 2 | 50.0 ± 14.1 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Const vel + HH Attn, crowdnav network, 0.4 M steps | 20 | 1 | 90.0 |"),
+            std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Const vel + HH Attn, lite network, 3 M steps | 20 | 1 | 20.0 |"),
+            std::string::npos)
+      << md;
+  // The paper's row is the method's, whatever the network.
+  EXPECT_NE(md.find("| 90.0 | 20.00 | 22.00 | 5.0 | 0.40 | 10.0 | 0.0 | 79.0 |"),
+            std::string::npos);
+}
+
+TEST(WelchDifferenceTest, HandComputed) {
+  // a: mean 2, var 1 (n 3); b: mean 1, var 0.125 (n 5); se^2 = 1/3 + 0.025 =
+  // 0.358333; df = 0.358333^2 / ((1/3)^2 / 2 + 0.025^2 / 4) = 2.305 -> 2 (t 4.303).
+  const Difference d = WelchDifference({1, 2, 3}, {0.5, 1, 1, 1, 1.5});
+  EXPECT_EQ(d.n_a, 3);
+  EXPECT_EQ(d.n_b, 5);
+  EXPECT_DOUBLE_EQ(d.mean, 1.0);
+  EXPECT_NEAR(d.hi - d.mean, 4.303 * std::sqrt(0.35833333333), 1e-9);
+  EXPECT_NEAR(d.mean - d.lo, d.hi - d.mean, 1e-12);
+  // NaN values are left out; one value a side has no interval.
+  const Difference one = WelchDifference({0.9, std::nan("")}, {0.7});
+  EXPECT_NEAR(one.mean, 0.2, 1e-12);
+  EXPECT_TRUE(std::isnan(one.lo));
+  EXPECT_TRUE(std::isnan(WelchDifference({}, {1.0}).mean));
+  // Identical seeds: the interval is the point.
+  const Difference same = WelchDifference({0.5, 0.5}, {0.25, 0.25});
+  EXPECT_DOUBLE_EQ(same.lo, 0.25);
+  EXPECT_DOUBLE_EQ(same.hi, 0.25);
+}
+
+TEST(WelchDifferenceTest, StudentQuantiles) {
+  EXPECT_DOUBLE_EQ(StudentT975(1), 12.706);
+  EXPECT_DOUBLE_EQ(StudentT975(30), 2.042);
+  EXPECT_NEAR(StudentT975(48), 2.011, 0.002);  // tabulated 2.0106
+  EXPECT_DOUBLE_EQ(StudentT975(5000), 1.960);
+  EXPECT_TRUE(std::isnan(StudentT975(0)));
 }
 
 TEST_F(ReportTest, ErrorsNameTheDirectory) {
