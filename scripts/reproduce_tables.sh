@@ -10,8 +10,9 @@
 # its output exists and an interrupted run resumes, so run it again to
 # continue. Usage: scripts/reproduce_tables.sh [OUT_DIR] (default
 # runs/tables); SEEDS="0 1" and ROWS (recipe names, configs/crowdrl/ROW_10m,
-# default all four: constvel_hhattn_crowdnav constvel_hhattn_ours
-# gst_hhattn_crowdnav gst_hhattn_ours)
+# default the four shipped rows: constvel_hhattn_crowdnav constvel_hhattn_ours
+# gst_hhattn_crowdnav gst_hhattn_ours; also truth_hhattn_crowdnav,
+# truth_hhattn_ours, tgrf_gst_hhattn, dsrnn_crowdnav, dsrnn_ours)
 # choose a slice. Runs from the repository's root, where the GST recipes
 # find models/predictor/gst.pt.
 set -euo pipefail

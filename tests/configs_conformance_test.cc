@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <string>
 
 #include "config/config.h"
 #include "config/env_params.h"
@@ -107,9 +108,14 @@ TEST(ConfigsConformanceTest, PaperConfigsSetThePapersCrowdAndPpo) {
 }
 
 // configs/crowdrl/<row>_10m.textproto is the recipe of the shipped model
-// models/<row>: both resolve to the same config, field for field.
+// models/<row> where there is one: both resolve to the same config, field
+// for field. The rows not shipped yet follow the same recipe rules (issue
+// 37): the PPO and checkpoint settings of the shipped Const vel row.
 TEST(ConfigsConformanceTest, RecipesAreTheShippedModelsConfigs) {
-  int recipes = 0;
+  int recipes = 0, shipped_recipes = 0;
+  const auto rules = LoadRunConfig(
+      testing::SourcePath("configs/crowdrl/constvel_hhattn_crowdnav_10m.textproto"), {});
+  ASSERT_TRUE(rules.ok()) << rules.status();
   for (const std::string& path : ShippedConfigs()) {
     const size_t at = path.find("/configs/crowdrl/");
     if (at == std::string::npos) continue;
@@ -117,13 +123,21 @@ TEST(ConfigsConformanceTest, RecipesAreTheShippedModelsConfigs) {
     const std::string name = path.substr(at + std::string("/configs/crowdrl/").size());
     const std::string row = name.substr(0, name.find("_10m.textproto"));
     const auto recipe = LoadRunConfig(path, {});
-    const auto shipped =
-        LoadRunConfig(testing::SourcePath("models/" + row + "/config.textproto"), {});
     ASSERT_TRUE(recipe.ok()) << path << ": " << recipe.status();
-    ASSERT_TRUE(shipped.ok()) << row << ": " << shipped.status();
-    EXPECT_EQ(ConfigToText(*recipe), ConfigToText(*shipped)) << path;
+    const std::string model = testing::SourcePath("models/" + row + "/config.textproto");
+    if (std::filesystem::exists(model)) {
+      ++shipped_recipes;
+      const auto shipped = LoadRunConfig(model, {});
+      ASSERT_TRUE(shipped.ok()) << row << ": " << shipped.status();
+      EXPECT_EQ(ConfigToText(*recipe), ConfigToText(*shipped)) << path;
+    } else {
+      EXPECT_EQ(recipe->ppo().DebugString(), rules->ppo().DebugString()) << path;
+      EXPECT_EQ(recipe->checkpoint().DebugString(), rules->checkpoint().DebugString()) << path;
+      EXPECT_EQ(recipe->env().human_num(), 20) << path;
+    }
   }
-  EXPECT_EQ(recipes, 4);
+  EXPECT_EQ(shipped_recipes, 4);
+  EXPECT_GE(recipes, 9);
 }
 
 }  // namespace
