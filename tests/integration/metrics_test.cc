@@ -1,5 +1,5 @@
 // Monitoring: live /metrics pages of a learner and an actor pass
-// `promtool check metrics` and match README's metric table; every metric the
+// `promtool check metrics` and match docs/metrics.md's table; every metric the
 // Grafana dashboard and the alert rules name exists; the Prometheus configs
 // pass promtool; a real Prometheus scraping a short training run sees the
 // counters grow.
@@ -42,10 +42,10 @@ std::map<std::string, std::string> Types(const std::string& page) {
   return out;
 }
 
-// The metric table of README.md: name -> type.
+// The metric table of docs/metrics.md: name -> type.
 std::map<std::string, std::string> DocumentedTypes() {
   std::map<std::string, std::string> out;
-  const std::string readme = ReadFileOrDie(SourcePath("README.md"));
+  const std::string readme = ReadFileOrDie(SourcePath("docs/metrics.md"));
   const std::regex row(R"(^\| `(crowdrl_[a-z_]+)` \| (counter|gauge|histogram) \|)");
   for (absl::string_view line : absl::StrSplit(readme, '\n')) {
     std::cmatch m;
@@ -146,7 +146,7 @@ TEST(MetricsTest, LivePagesPassPromtoolAndMatchTheDocsDashboardAndAlerts) {
   std::map<std::string, std::string> exported = Types(learner_page);
   const std::map<std::string, std::string> actor_types = Types(actor_page);
   exported.insert(actor_types.begin(), actor_types.end());
-  EXPECT_EQ(exported, DocumentedTypes()) << "README.md's Monitoring table and /metrics differ";
+  EXPECT_EQ(exported, DocumentedTypes()) << "docs/metrics.md's table and /metrics differ";
   for (const std::string file :
        {"deploy/grafana/dashboards/crowdrl.json", "deploy/prometheus/alerts.yml"}) {
     const std::set<std::string> used = NamesUsedIn(SourcePath(file), exported);
