@@ -32,8 +32,8 @@ command -v zstd >/dev/null 2>&1 || die "needs zstd (apt-get install zstd)"
 pack() {
   local run=$1 bundle=$2
   [ -d "$run/checkpoints" ] || die "$run has no checkpoints/ (nothing to resume from)"
-  if [ -e "$run/summary.json" ]; then
-    echo "carry_run: note: $run has summary.json (finished); archive its result files" \
+  if "$(dirname "$0")/run_finished.sh" "$run"; then
+    echo "carry_run: note: $run reached its budget; archive its result files" \
          "with scripts/archive_run.sh instead unless it is to be evaluated elsewhere" >&2
   fi
   local newest

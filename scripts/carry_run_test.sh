@@ -24,6 +24,7 @@ train() {  # train RUN_DIR BUDGET [--resume]
     fail "train $1 $2 exited $? ($(tail -n 3 "$1.log"))"
 }
 train "$work/a" 2400
+scripts/run_finished.sh "$work/a" || fail "run_finished: a reached its budget"
 
 "$carry" pack "$work/a" "$work/carry/a.tar.zst" || fail "pack"
 newest=$(cd "$work/a/checkpoints" && ls ckpt-*.pt | sort | tail -n 1)
@@ -38,6 +39,12 @@ if grep -q -e ' logs/' -e 'learner.lock' "$work/list.txt"; then fail "bundle hol
 cmp "$work/a/checkpoints/$newest" "$work/b/checkpoints/$newest" || fail "checkpoint bytes differ"
 cmp "$work/a/curves.csv" "$work/b/curves.csv" || fail "curves.csv differs"
 [ ! -e "$work/b/MANIFEST.sha256" ] || fail "the manifest is left in the run directory"
+if scripts/run_finished.sh "$work/b"; then fail "run_finished: b has no summary yet"; fi
+
+# A summary below the budget (a stop signal writes one too) is not finished.
+sed 's/total_env_steps: 2400/total_env_steps: 4800/' "$work/a/config.textproto" > "$work/cfg"
+mkdir "$work/grown" && cp "$work/a/summary.json" "$work/grown/" && cp "$work/cfg" "$work/grown/config.textproto"
+if scripts/run_finished.sh "$work/grown"; then fail "run_finished: a summary below the budget"; fi
 
 # Resumed on "another machine" (another path), and the original in place.
 train "$work/b" 4800 --resume
@@ -46,6 +53,7 @@ grep -q "resuming from .*$newest: update 5" "$work/b.log" || fail "b did not res
 for run in a b; do
   grep -q '"resumed": *true' "$work/$run/summary.json" || fail "$run: summary not resumed"
   grep -q '"updates": *10' "$work/$run/summary.json" || fail "$run: summary not at 10 updates"
+  scripts/run_finished.sh "$work/$run" || fail "run_finished: $run reached 4800"
   rows=$(awk -F, 'NR > 1 { print $1 }' "$work/$run/curves.csv" | sort -un | wc -l)
   [ "$rows" -eq 10 ] || fail "$run: curves.csv has $rows distinct updates, not 10"
 done

@@ -33,7 +33,7 @@ for row in $ROWS; do
   for seed in $SEEDS; do
     run="$OUT/${row}_s$seed"
     runs+=("$run")
-    if [ ! -f "$run/summary.json" ]; then
+    if ! scripts/run_finished.sh "$run"; then  # a stopped run has a summary too
       if [ -d "$run/checkpoints" ]; then
         "$CROWDRL" train --resume --run_dir="$run" --skip_eval
       else
