@@ -118,6 +118,7 @@ absl::Status RunEval(const CommandContext& context) {
 
   std::vector<env::EvalMetrics> results;
   std::vector<double> wall;
+  std::string episode_rows = absl::StrCat(experiments::kEpisodesCsvHeader, "\n");
   for (int humans : counts) {
     v1::RunConfig cell = config;
     cell.mutable_env()->set_human_num(humans);
@@ -140,6 +141,10 @@ absl::Status RunEval(const CommandContext& context) {
                          seeds, factory, options);
     wall.push_back(SecondsSince(start));
     results.push_back(env::SummarizeEpisodes(episodes));
+    absl::StrAppend(&episode_rows, experiments::EpisodesCsvRows(humans, episodes));
+  }
+  if (const std::string path = absl::GetFlag(FLAGS_episodes_out); !path.empty()) {
+    CROWDRL_RETURN_IF_ERROR(WriteText(path, episode_rows));
   }
 
   const double arena = config.env().arena_size();

@@ -120,6 +120,11 @@ ABSL_FLAG(std::string, reference, "",
           "report: a reference training curve CSV (env_steps, mean_return, entropy_per_dim, "
           "value_loss), e.g. ../shared/reference/crowdnav_training_curve_rand.csv, drawn "
           "beside the runs' curves.");
+ABSL_FLAG(std::string, episodes_out, "",
+          "eval: also write one CSV row per episode (humans, case, seed, outcome, steps, NT, PL, "
+          "intrusion steps, return; experiments/results.h) to this file: what crowdrl report's "
+          "paired comparisons over the same test cases read (as episodes.csv in a run "
+          "directory).");
 ABSL_FLAG(bool, check, false,
           "report: write nothing; exit 1 when --out (or a figure beside it) is not what the "
           "report of --runs would be (the committed tables are generated from the committed "

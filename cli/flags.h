@@ -52,6 +52,7 @@ ABSL_DECLARE_FLAG(std::vector<std::string>, runs);
 ABSL_DECLARE_FLAG(std::string, format);
 ABSL_DECLARE_FLAG(int32_t, render_episodes);
 ABSL_DECLARE_FLAG(bool, check);
+ABSL_DECLARE_FLAG(std::string, episodes_out);
 ABSL_DECLARE_FLAG(bool, animate);
 ABSL_DECLARE_FLAG(int32_t, step);
 ABSL_DECLARE_FLAG(std::vector<std::string>, sigmas);

@@ -73,7 +73,7 @@ const std::vector<Command>& Commands() {
        "cases; prints the metrics table (SR, collision, timeout, NT, PL, ITR, "
        "SD).",
        {"robot_policy", "checkpoint", "cases", "first_seed", "humans", "protocol", "threads", "out",
-        "config"},
+        "episodes_out", "config"},
        RunEval},
       {{"export"},
        "Copy a checkpoint (file or run directory: its best) with its stored "

@@ -37,6 +37,8 @@ struct Run {
   std::optional<EvalFile> density;  // density.json
   std::optional<EvalFile> validation;         // validation500.json (500 validation cases)
   std::optional<EvalFile> crowdnav_protocol;  // eval_crowdnav.json (--protocol=crowdnav)
+  // episodes.csv (crowdrl eval --episodes_out): human count -> per-case results.
+  std::map<int, std::vector<EpisodeRow>> episodes;
   std::optional<Curves> curves;
   double train_wall_s = std::nan("");
   double env_steps = std::nan("");
@@ -99,6 +101,9 @@ absl::StatusOr<Run> ReadRun(const std::string& dir) {
   }
   if (fs::exists(dir + "/validation500.json")) {
     CROWDRL_ASSIGN_OR_RETURN(run.validation, ReadEvalFile(dir + "/validation500.json"));
+  }
+  if (fs::exists(dir + "/episodes.csv")) {
+    CROWDRL_ASSIGN_OR_RETURN(run.episodes, ReadEpisodesCsv(dir + "/episodes.csv"));
   }
   if (fs::exists(dir + "/eval_crowdnav.json")) {
     CROWDRL_ASSIGN_OR_RETURN(run.crowdnav_protocol, ReadEvalFile(dir + "/eval_crowdnav.json"));
@@ -342,6 +347,34 @@ std::string FormatDifference(Metric m, const Difference& d) {
   return out;
 }
 
+// Per seed pair (the same seed in both groups, both with episodes.csv at
+// `humans` on the same cases): the SR difference with a paired bootstrap
+// interval over the test cases, "s0: +1.6 [-1.2, +4.4]"; "-" without any.
+std::string PairedBySeed(const Group& a, const Group& b, int humans) {
+  std::vector<std::string> out;
+  for (const Run& ra : a.runs) {
+    for (const Run& rb : b.runs) {
+      if (ra.info.config.seed() != rb.info.config.seed()) continue;
+      const auto ea = ra.episodes.find(humans), eb = rb.episodes.find(humans);
+      if (ea == ra.episodes.end() || eb == rb.episodes.end() ||
+          ea->second.size() != eb->second.size()) {
+        continue;
+      }
+      std::vector<double> sa, sb;
+      bool same_cases = true;
+      for (size_t i = 0; i < ea->second.size(); ++i) {
+        same_cases &= ea->second[i].seed == eb->second[i].seed;
+        sa.push_back(ea->second[i].success ? 1.0 : 0.0);
+        sb.push_back(eb->second[i].success ? 1.0 : 0.0);
+      }
+      absl::StatusOr<Difference> d = PairedBootstrap(sa, sb);
+      if (!same_cases || !d.ok()) continue;
+      out.push_back(absl::StrCat("s", ra.info.config.seed(), ": ", FormatDifference(kSr, *d)));
+    }
+  }
+  return out.empty() ? "-" : absl::StrJoin(out, ", ");
+}
+
 // The paper's claim, read off the SR interval: its adaptive reward succeeds
 // more often than the fixed one and than TGRF.
 std::string Verdict(const Difference& sr) {
@@ -360,9 +393,12 @@ void ClaimsSection(Writer& w, const std::vector<Group>& groups) {
       "reward and TGRF. Each row is a difference of means over seeds, adaptive minus the other "
       "(SR, collision and ITR in percentage points), with its 95 % confidence interval by "
       "Welch's t over the seeds (no interval with fewer than 2 seeds a side). The verdict "
-      "reads the SR interval.";
-  t.header = {"comparison",      "humans",    "seeds",  "ΔSR (pp)",
-              "Δcollision (pp)", "ΔITR (pp)", "verdict"};
+      "reads the SR interval. The last column pairs the runs of one seed on the same 500 test "
+      "cases: their SR difference with a 95 % paired bootstrap interval over the cases "
+      "(10,000 resamples; episodes.csv), which says how much of a difference the cases alone "
+      "would make, not how much another seed would.";
+  t.header = {"comparison", "humans",    "seeds",   "ΔSR (pp)", "Δcollision (pp)",
+              "ΔITR (pp)",  "verdict",   "per seed: ΔSR (pp), paired bootstrap over cases"};
   for (const Group& g : groups) {
     if (g.runs.front().info.config.reward().kind() != v1::RewardConfig::ADAPTIVE) continue;
     for (v1::RewardConfig::Kind other : {v1::RewardConfig::CROWDNAV, v1::RewardConfig::TGRF}) {
@@ -381,7 +417,8 @@ void ClaimsSection(Writer& w, const std::vector<Group>& groups) {
                           absl::StrCat(d[kSr].n_a, " vs ", d[kSr].n_b),
                           FormatDifference(kSr, d[kSr]),
                           FormatDifference(kCollision, d[kCollision]),
-                          FormatDifference(kItr, d[kItr]), Verdict(d[kSr])});
+                          FormatDifference(kItr, d[kItr]), Verdict(d[kSr]),
+                          PairedBySeed(g, *base, humans)});
       }
     }
   }

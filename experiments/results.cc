@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_split.h"
+#include "common/csv.h"
 #include "common/files.h"
 #include "common/proto_json.h"
 #include "common/status_macros.h"
@@ -186,6 +187,82 @@ Difference WelchDifference(const std::vector<double>& a, const std::vector<doubl
   d.lo = d.mean - t * se;
   d.hi = d.mean + t * se;
   return d;
+}
+
+absl::StatusOr<Difference> PairedBootstrap(const std::vector<double>& a,
+                                           const std::vector<double>& b, int resamples) {
+  if (a.empty() || a.size() != b.size() || resamples < 2) {
+    return absl::InvalidArgumentError(absl::StrCat("paired bootstrap: ", a.size(), " against ",
+                                                   b.size(), " cases, ", resamples, " resamples"));
+  }
+  const size_t n = a.size();
+  std::vector<double> diff(n);
+  for (size_t i = 0; i < n; ++i) diff[i] = a[i] - b[i];
+  Difference d;
+  d.n_a = d.n_b = static_cast<int>(n);
+  d.mean = std::accumulate(diff.begin(), diff.end(), 0.0) / static_cast<double>(n);
+  // splitmix64: a fixed, library-independent stream (the modulo's bias is
+  // below 1e-16 for any case count).
+  uint64_t state = 0x243F6A8885A308D3ull;
+  auto next = [&state]() {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  };
+  std::vector<double> means(static_cast<size_t>(resamples));
+  for (double& m : means) {
+    double sum = 0.0;
+    for (size_t i = 0; i < n; ++i) sum += diff[next() % n];
+    m = sum / static_cast<double>(n);
+  }
+  std::sort(means.begin(), means.end());
+  const auto at = [&](double q) {
+    const size_t k = static_cast<size_t>(std::floor(q * (resamples - 1) + 0.5));
+    return means[std::min(k, means.size() - 1)];
+  };
+  d.lo = at(0.025);
+  d.hi = at(0.975);
+  return d;
+}
+
+std::string EpisodesCsvRows(int humans, const std::vector<env::EpisodeSummary>& episodes) {
+  std::string out;
+  for (size_t k = 0; k < episodes.size(); ++k) {
+    const env::EpisodeSummary& e = episodes[k];
+    absl::StrAppendFormat(&out, "%d,%d,%u,%d,%d,%d,%d,%.6g,%.6g,%d,%.6g\n", humans,
+                          static_cast<int>(k), e.seed, e.outcome == env::Outcome::kReachGoal,
+                          e.outcome == env::Outcome::kCollision,
+                          e.outcome != env::Outcome::kReachGoal &&
+                              e.outcome != env::Outcome::kCollision,
+                          e.steps, e.nav_time, e.path_length, e.intrusion_steps,
+                          e.episode_return);
+  }
+  return out;
+}
+
+absl::StatusOr<std::map<int, std::vector<EpisodeRow>>> ReadEpisodesCsv(const std::string& path) {
+  const std::vector<std::string> header = absl::StrSplit(kEpisodesCsvHeader, ',');
+  CROWDRL_ASSIGN_OR_RETURN(const CsvTable table, ReadNumericCsvFile(path, header));
+  std::map<int, std::vector<EpisodeRow>> out;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    const std::vector<double>& v = table.rows[r];
+    EpisodeRow e;
+    e.humans = static_cast<int>(v[0]);
+    e.index = static_cast<int>(v[1]);
+    e.seed = static_cast<uint32_t>(v[2]);
+    e.success = v[3] != 0.0;
+    e.collision = v[4] != 0.0;
+    e.itr = v[6] > 0 ? v[9] / v[6] : 0.0;
+    std::vector<EpisodeRow>& rows = out[e.humans];
+    if (e.humans < 0 || e.index != static_cast<int>(rows.size())) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ":", table.line_numbers[r],
+                                                     ": expected case ", rows.size(),
+                                                     " of ", e.humans, " humans"));
+    }
+    rows.push_back(e);
+  }
+  return out;
 }
 
 std::string FormatSpread(Metric m, const Spread& s) {

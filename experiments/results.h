@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -65,6 +66,31 @@ struct Difference {
   double lo = std::nan(""), hi = std::nan("");
 };
 Difference WelchDifference(const std::vector<double>& a, const std::vector<double>& b);
+// A paired bootstrap of mean(a) - mean(b) over cases (a[i] and b[i] are
+// the same test case under two policies): `resamples` draws of the case
+// indices with replacement (a fixed-seed generator: the same inputs give the
+// same interval), the 2.5 and 97.5 percentiles of the resampled difference.
+// n_a = n_b = cases; INVALID_ARGUMENT when the sizes differ or are 0.
+absl::StatusOr<Difference> PairedBootstrap(const std::vector<double>& a,
+                                           const std::vector<double>& b, int resamples = 10000);
+
+// Per-episode results of an evaluation (`crowdrl eval --episodes_out`),
+// what a paired comparison over the same test cases needs. One CSV row per
+// episode, kEpisodesCsvHeader's columns, in case order per human count.
+inline constexpr char kEpisodesCsvHeader[] =
+    "humans,case,seed,success,collision,timeout,steps,nav_time_s,path_length_m,"
+    "intrusion_steps,return";
+std::string EpisodesCsvRows(int humans, const std::vector<env::EpisodeSummary>& episodes);
+struct EpisodeRow {
+  int humans = 0;
+  int index = 0;  // the case: 0 .. cases - 1
+  uint32_t seed = 0;
+  bool success = false, collision = false;
+  double itr = 0.0;  // intrusion steps / steps, in [0, 1]
+};
+// Human count -> its episodes in case order.
+absl::StatusOr<std::map<int, std::vector<EpisodeRow>>> ReadEpisodesCsv(const std::string& path);
+
 // The two-sided 95 % quantile of Student's t with `df` degrees of freedom
 // (df >= 1; 1.96 from 1000 on).
 double StudentT975(int df);

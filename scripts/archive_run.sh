@@ -3,7 +3,7 @@
 # training run, copied into DEST (in the repository, where documents quote
 # them): config.textproto, summary.json, validation.csv, the evaluations
 # (eval.json, density.json, validation500.json, eval_validation.json,
-# eval_crowdnav.json) and
+# eval_crowdnav.json, episodes.csv) and
 # curves.csv with every 10th update and the last (the run's own file has
 # every update). Checkpoints are not copied. Files missing in RUN_DIR are
 # skipped; the run's learner log goes along as train.log when it is given as
@@ -16,7 +16,7 @@ fi
 run=$1 dest=$2
 mkdir -p "$dest"
 for f in config.textproto summary.json validation.csv eval.json density.json validation500.json \
-         eval_validation.json eval_crowdnav.json; do
+         eval_validation.json eval_crowdnav.json episodes.csv; do
   if [ -e "$run/$f" ]; then cp "$run/$f" "$dest/"; fi
 done
 if [ -e "$run/curves.csv" ]; then

@@ -43,7 +43,8 @@ for row in $ROWS; do
     # The run directory's best checkpoint (best.pt, chosen on validation cases).
     [ -f "$run/eval.json" ] || "$CROWDRL" eval --checkpoint="$run" --cases=500 --out="$run/eval.json"
     [ -f "$run/density.json" ] ||
-      "$CROWDRL" eval --checkpoint="$run" --humans=10,15,20,25,30 --cases=500 --out="$run/density.json"
+      "$CROWDRL" eval --checkpoint="$run" --humans=10,15,20,25,30 --cases=500 --out="$run/density.json" \
+        --episodes_out="$run/episodes.csv"
     [ -f "$run/validation500.json" ] ||
       "$CROWDRL" eval --checkpoint="$run" --first_seed=425 --cases=500 --out="$run/validation500.json"
     [ -f "$run/eval_crowdnav.json" ] ||

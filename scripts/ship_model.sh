@@ -43,7 +43,8 @@ awk 'NR == 1 || (NR - 2) % 20 == 0 { print; last = ""; next } { last = $0 } END 
 echo "ship_model: evaluating $DEST on the 500 test cases"
 "$CROWDRL" eval --checkpoint="$DEST" --cases=500 --out="$DEST/eval.json"
 echo "ship_model: density sweep (10-30 humans, 500 cases each)"
-"$CROWDRL" eval --checkpoint="$DEST" --humans=10,15,20,25,30 --cases=500 --out="$DEST/density.json"
+"$CROWDRL" eval --checkpoint="$DEST" --humans=10,15,20,25,30 --cases=500 --out="$DEST/density.json" \
+  --episodes_out="$DEST/episodes.csv"
 echo "ship_model: the 500 validation cases and CrowdNav++'s test protocol"
 "$CROWDRL" eval --checkpoint="$DEST" --first_seed=425 --cases=500 --out="$DEST/validation500.json"
 "$CROWDRL" eval --checkpoint="$DEST" --protocol=crowdnav --out="$DEST/eval_crowdnav.json"

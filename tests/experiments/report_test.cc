@@ -276,11 +276,34 @@ TEST_F(ReportTest, ClaimIsADifferenceOverSeedsWithAnInterval) {
             std::string::npos)
       << md;
   EXPECT_NE(md.find("not reproduced (the interval holds 0)"), std::string::npos);
+  EXPECT_NE(md.find("| comparison | humans | seeds | ΔSR (pp) | Δcollision (pp) | ΔITR (pp) | "
+                    "verdict | per seed: ΔSR (pp), paired bootstrap over cases |"),
+            std::string::npos)
+      << md;
   // At 30 humans: density.json's rows (0.70 - 0.10, 0.80 - 0.10 against 0.30, 0.50).
   EXPECT_NE(md.find("| Const vel + HH Attn With Ours − Const vel + HH Attn | 30 | 2 vs 2 | "
                     "+25.0 [-117.1, +167.1] | -25.0 "),
             std::string::npos)
       << md;
+  EXPECT_NE(md.find("| not reproduced (the interval holds 0) | - |"), std::string::npos);
+  // With episodes.csv for seed 1 of both (20 humans, 4 cases: the adaptive
+  // run wins case 2 that the fixed one loses): +25 pp for that seed pair.
+  const auto episodes = [](std::vector<bool> success) {
+    std::vector<env::EpisodeSummary> e(success.size());
+    for (size_t i = 0; i < e.size(); ++i) {
+      e[i].seed = 1425 + static_cast<uint32_t>(i);
+      e[i].steps = 10;
+      e[i].outcome = success[i] ? env::Outcome::kReachGoal : env::Outcome::kCollision;
+    }
+    return absl::StrCat(kEpisodesCsvHeader, "\n", EpisodesCsvRows(20, e));
+  };
+  WriteOrDie(ours_ + "/episodes.csv", episodes({true, true, true, false}));
+  WriteOrDie(base_ + "/episodes.csv", episodes({true, true, false, false}));
+  ASSERT_TRUE(WriteReport(o).ok());
+  const std::string paired = ReadFileOrDie(root_ + "/claims.md");
+  EXPECT_NE(paired.find("| not reproduced (the interval holds 0) | s1: +25.0 [+0.0, +75.0] |"),
+            std::string::npos)
+      << paired;
   // One seed a side: a difference, no interval.
   o.dirs = {base_, ours_};
   ASSERT_TRUE(WriteReport(o).ok());
@@ -333,6 +356,59 @@ TEST(WelchDifferenceTest, HandComputed) {
   const Difference same = WelchDifference({0.5, 0.5}, {0.25, 0.25});
   EXPECT_DOUBLE_EQ(same.lo, 0.25);
   EXPECT_DOUBLE_EQ(same.hi, 0.25);
+}
+
+// a succeeds where b fails on 10 of 100 cases and the reverse on none: the
+// difference is 0.10; its bootstrap sd is sqrt(0.1 * 0.9 / 100) = 0.03, so
+// the 95 % interval is about 0.10 +- 0.059, and the same inputs give the same
+// interval.
+TEST(PairedBootstrapTest, IntervalAroundThePairedDifference) {
+  std::vector<double> a(100, 1.0), b(100, 1.0);
+  for (int i = 0; i < 10; ++i) b[i * 7] = 0.0;
+  const auto d = PairedBootstrap(a, b);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_DOUBLE_EQ(d->mean, 0.10);
+  EXPECT_NEAR(d->lo, 0.10 - 1.96 * 0.03, 0.015);
+  EXPECT_NEAR(d->hi, 0.10 + 1.96 * 0.03, 0.015);
+  EXPECT_GE(d->lo, 0.0);
+  const auto again = PairedBootstrap(a, b);
+  EXPECT_EQ(again->lo, d->lo);
+  EXPECT_EQ(again->hi, d->hi);
+  // Identical policies: no difference on any resample.
+  const auto same = PairedBootstrap(a, a);
+  EXPECT_EQ(same->lo, 0.0);
+  EXPECT_EQ(same->hi, 0.0);
+  EXPECT_FALSE(PairedBootstrap(a, std::vector<double>(99, 1.0)).ok());
+  EXPECT_FALSE(PairedBootstrap({}, {}).ok());
+}
+
+TEST(EpisodesCsvTest, RoundTripAndCaseOrder) {
+  env::EpisodeSummary win, hit;
+  win.seed = 1425;
+  win.outcome = env::Outcome::kReachGoal;
+  win.steps = 40;
+  win.intrusion_steps = 4;
+  hit.seed = 1426;
+  hit.outcome = env::Outcome::kCollision;
+  hit.steps = 10;
+  const std::string dir = crowdrl::testing::MakeTempDir("episodes_csv");
+  WriteOrDie(dir + "/episodes.csv", absl::StrCat(kEpisodesCsvHeader, "\n",
+                                                 EpisodesCsvRows(20, {win, hit}),
+                                                 EpisodesCsvRows(30, {hit})));
+  const auto read = ReadEpisodesCsv(dir + "/episodes.csv");
+  ASSERT_TRUE(read.ok()) << read.status();
+  ASSERT_EQ(read->at(20).size(), 2u);
+  EXPECT_TRUE(read->at(20)[0].success);
+  EXPECT_DOUBLE_EQ(read->at(20)[0].itr, 0.1);
+  EXPECT_EQ(read->at(20)[1].seed, 1426u);
+  EXPECT_TRUE(read->at(20)[1].collision);
+  EXPECT_EQ(read->at(30).size(), 1u);
+  // A case missing from the sequence is an error naming the line.
+  WriteOrDie(dir + "/gap.csv", absl::StrCat(kEpisodesCsvHeader, "\n", EpisodesCsvRows(20, {win}),
+                                            "20,5,1430,1,0,0,40,10,10,0,1\n"));
+  const auto gap = ReadEpisodesCsv(dir + "/gap.csv");
+  ASSERT_FALSE(gap.ok());
+  EXPECT_NE(gap.status().message().find("gap.csv:3"), std::string::npos) << gap.status();
 }
 
 TEST(WelchDifferenceTest, StudentQuantiles) {
