@@ -10,9 +10,9 @@
 # mark, seed leases), curves.csv, validation.csv, the actors' reports, the
 # newest checkpoint (weights, Adam state, RNG, counters) and best.pt /
 # best.json, plus MANIFEST.sha256 over all of them. Older checkpoints, logs
-# and the lock are left behind. Sizes: ~1.1x one checkpoint (the `crowdnav`
-# network ~30 MB, `lite` ~2 MB). docs/development.md ("Long runs across
-# machines") says where a bundle is kept and when one is made at all.
+# and the lock are left behind. Sizes: a checkpoint and best.pt's weights,
+# compressed little (floats): 35 MB for the `crowdnav` network (measured),
+# a few MB for `lite`. docs/development.md ("Long runs across machines") says where a bundle is kept and when one is made at all.
 #
 # unpack refuses a RUN_DIR that exists and is not empty, and a bundle whose
 # files do not match its manifest (nothing is left behind then). Exit codes:
