@@ -344,6 +344,9 @@ absl::Status ValidateRunConfig(const v1::RunConfig& c) {
          p.max_ratio());
   v.Rule(p.total_env_steps() > 0 && p.total_env_steps() <= kMaxEnvSteps, "ppo.total_env_steps",
          absl::StrCat("in (0, ", kMaxEnvSteps, "]"), static_cast<double>(p.total_env_steps()));
+  v.Rule(p.lr_decay_env_steps() >= 0 && p.lr_decay_env_steps() <= kMaxEnvSteps,
+         "ppo.lr_decay_env_steps", absl::StrCat("in [0, ", kMaxEnvSteps, "] (0: total_env_steps)"),
+         static_cast<double>(p.lr_decay_env_steps()));
   if (p.return_scaling()) {
     v.PositiveAtMost("ppo.return_scaling_clip", p.return_scaling_clip(), 1e6);
   }

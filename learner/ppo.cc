@@ -149,8 +149,9 @@ void PpoLearner::ScaleRewards(RolloutBatch* batch, uint64_t stream) {
 
 double PpoLearner::LearningRate(int64_t env_steps) const {
   if (!config_.linear_lr_decay()) return config_.lr();
-  const double used =
-      std::min(1.0, static_cast<double>(env_steps) / config_.total_env_steps());
+  const int64_t over = config_.lr_decay_env_steps() > 0 ? config_.lr_decay_env_steps()
+                                                        : config_.total_env_steps();
+  const double used = std::min(1.0, static_cast<double>(env_steps) / static_cast<double>(over));
   return config_.lr() * (1.0 - used);
 }
 

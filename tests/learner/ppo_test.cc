@@ -289,5 +289,21 @@ TEST(PpoLearnerTest, LinearLearningRateDecay) {
   EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(5000), 0.0);
 }
 
+// A 1000-step run on a 4000-step run's schedule: at 250 steps the lr is
+// 1 - 250/4000 of the start, at the run's end 3/4 of it.
+TEST(PpoLearnerTest, LearningRateDecayOverAnotherBudget) {
+  auto config = LoadRunConfig("", {"ppo.linear_lr_decay=true", "ppo.total_env_steps=1000",
+                                   "ppo.lr_decay_env_steps=4000", "ppo.lr=0.001"});
+  ASSERT_TRUE(config.ok()) << config.status();
+  auto trainer = LocalTrainer::Create(*config);
+  ASSERT_TRUE(trainer.ok());
+  EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(0), 0.001);
+  EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(250), 0.001 * (1.0 - 250.0 / 4000.0));
+  EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(1000), 0.00075);
+  EXPECT_DOUBLE_EQ((*trainer)->ppo().LearningRate(8000), 0.0);
+  EXPECT_EQ(LoadRunConfig("", {"ppo.lr_decay_env_steps=-1"}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace crowdrl::learner
